@@ -1,0 +1,32 @@
+"""frog-env: a MuJoCo benchmark for quadruped locomotion over planar obstacles.
+
+Importing the package registers the Gymnasium ids in the ``frog_env`` namespace::
+
+    import gymnasium as gym
+    import frog_env  # noqa: F401
+    env = gym.make("frog_env/FrogCross-v0")
+
+or, without the import, ``gym.make("frog_env:frog_env/FrogCross-v0")``.
+"""
+
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+__version__ = "0.1.0"
+
+MAX_EPISODE_STEPS = 3000
+"""TimeLimit of the control-rate ids: 3000 steps of 0.02 s = 60 s."""
+
+_IDS = {
+    "frog_env/FrogCross-v0": ("frog_env.envs.frog_cross_v0:FrogCrossEnv", MAX_EPISODE_STEPS),
+}
+
+
+def _register() -> None:
+    for env_id, (entry_point, steps) in _IDS.items():
+        if env_id not in registry:
+            register(id=env_id, entry_point=entry_point, max_episode_steps=steps)
+
+
+_register()

@@ -1,0 +1,295 @@
+"""Coupled Hopf-oscillator central pattern generator (paper eqs 1-4), pure numpy.
+
+One oscillator per leg; the state is a float array of shape ``(4, 2)`` whose row ``i`` is
+``(x_i, y_i)`` of leg ``LEGS[i]`` (``("LF", "RF", "LH", "RH")``). Signals are dimensionless and
+normalised (``mu = 1``): amplitudes come from the motion-amplitude stage (eqs 5-8).
+
+Phase convention, used by every function here: ``(x, y) = r (cos phi, sin phi)`` and the
+oscillator turns counter-clockwise (``dphi/dt = omega > 0``).
+
+* ``y > 0``: stance. ``x`` runs from +1 to -1, the hip sweeps back and pushes the trunk on.
+* ``y < 0``: swing. ``x`` runs from -1 to +1, the leg swings forward.
+* ``phi = 0``  (``x = +1``): touchdown, start of stance, anterior extreme position (AEP).
+* ``phi = pi`` (``x = -1``): lift-off, start of swing, posterior extreme position (PEP).
+
+Gaits are phase offsets ``o_i`` in cycles (:data:`GAIT_OFFSETS`): leg ``i`` does everything
+``o_i`` of a cycle *later* than a leg with offset 0, so its phase is *smaller* by
+``2 pi o_i``. The coupling of eqs 1-2 pulls ``(x_i, y_i)`` towards ``R(theta_ij) (x_j, y_j)``
+with ``theta_ij = 2 pi (o_j - o_i)`` (:func:`phase_differences`).
+
+Because ``omega_stance != omega_swing`` (eq 4), a constant phase *angle* difference is not a
+constant *time* offset: two legs a quarter cycle apart in time are ``pi/2`` apart in phase
+only while both are in the same half of the cycle. The coupling acts on the angles
+``theta_ij``, so at the lock the instantaneous phase differences vary within each cycle
+instead of staying at ``theta_ij``. The touchdown *times* still settle at the commanded fractions
+of the period for all four gaits: each offset pattern maps onto itself under a time shift
+(half a period for trot, pace and bound, a quarter for walk) combined with a relabelling of
+the legs, and the equal-gain all-to-all coupling respects that symmetry.
+
+The coupling also adds to the amplitude: at a perfect lock the radial part of the coupling
+is ``3 K r`` and the limit cycle radius becomes ``sqrt(mu + 3 K / alpha)`` instead of
+``sqrt(mu)`` (:func:`locked_radius`). The defaults keep ``3 K / alpha`` small (3 %, radius
+1.015); :func:`normalised` removes the remainder by projecting onto the unit circle.
+The finite switch sharpness ``b`` and the coupling also shorten the period slightly (about
+1.3 % with the defaults; the shortening grows with ``K T``, so scale ``coupling`` with the
+frequency, ``K T`` about 0.4, when slowing the gait).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from frog_env.constants import LEGS, N_LEGS
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+GAIT_OFFSETS: Mapping[str, tuple[float, float, float, float]] = MappingProxyType(
+    {
+        # Paper, sec. IV: walk RF -> LH -> RH -> LF at 0, 1/4, 1/2, 3/4 of a cycle.
+        "walk": (0.75, 0.0, 0.25, 0.5),
+        # Paper, sec. IV: trot RF+LH -> RH+LF.
+        "trot": (0.5, 0.0, 0.0, 0.5),
+        # Usual pairs: pace = left pair then right pair; bound = fore pair then hind pair.
+        "pace": (0.0, 0.5, 0.0, 0.5),
+        "bound": (0.0, 0.0, 0.5, 0.5),
+    }
+)
+"""Phase offsets (cycles, ``LEGS`` order) of each gait; a larger offset means a later leg."""
+
+
+def _check_positive(name: str, value: float) -> None:
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class CPGConfig:
+    """Parameters of eqs 1-4. Defaults: period 0.8 s, duty factor 0.75."""
+
+    alpha: float = 50.0
+    """Convergence rate to the limit cycle (1/s), eqs 1-2."""
+    mu: float = 1.0
+    """Squared limit-cycle amplitude (dimensionless); 1 = normalised output, eqs 1-2."""
+    b: float = 50.0
+    """Sharpness of the stance/swing frequency switch (1/unit of y), eq 4."""
+    omega_stance: float = math.pi / 0.6
+    """Angular frequency in stance, y > 0 (rad/s), eq 4. Default: 0.6 s stance."""
+    omega_swing: float = math.pi / 0.2
+    """Angular frequency in swing, y < 0 (rad/s), eq 4. Default: 0.2 s swing."""
+    coupling: float = 0.5
+    """Coupling gain K^x_ij = K^y_ij for every j != i (1/s), eqs 1-2."""
+
+    def __post_init__(self) -> None:
+        for name in ("alpha", "mu", "b", "omega_stance", "omega_swing", "coupling"):
+            _check_positive(name, getattr(self, name))
+
+    @property
+    def period(self) -> float:
+        """Oscillation period T = pi/omega_swing + pi/omega_stance (s), paper sec. II-A."""
+        return math.pi / self.omega_swing + math.pi / self.omega_stance
+
+    @property
+    def duty_factor(self) -> float:
+        """Fraction of the period spent in stance, (pi/omega_stance) / T."""
+        return (math.pi / self.omega_stance) / self.period
+
+    @classmethod
+    def from_timing(cls, period: float, duty_factor: float, **kwargs: float) -> CPGConfig:
+        """Config with the given period (s) and duty factor (0 < beta < 1), inverting T."""
+        _check_positive("period", period)
+        if not (math.isfinite(duty_factor) and 0.0 < duty_factor < 1.0):
+            raise ValueError(f"duty_factor must be in (0, 1), got {duty_factor!r}")
+        return cls(
+            omega_stance=math.pi / (duty_factor * period),
+            omega_swing=math.pi / ((1.0 - duty_factor) * period),
+            **kwargs,
+        )
+
+
+def gait_offsets(gait: str) -> tuple[float, float, float, float]:
+    """Offsets (cycles) of a named gait; ValueError listing the known names otherwise."""
+    try:
+        return GAIT_OFFSETS[gait]
+    except KeyError:
+        raise ValueError(f"unknown gait {gait!r}; expected one of {sorted(GAIT_OFFSETS)}") from None
+
+
+def phase_differences(offsets: ArrayLike) -> FloatArray:
+    """theta_ij = 2 pi (o_j - o_i) (rad), shape (4, 4): the phase differences of eqs 1-2.
+
+    At the lock ``phi_i = phi_j + theta_ij``, i.e. ``(x_i, y_i) = R(theta_ij) (x_j, y_j)``.
+    """
+    o = np.asarray(offsets, dtype=np.float64)
+    if o.shape != (N_LEGS,) or not np.all(np.isfinite(o)):
+        raise ValueError(f"offsets must be 4 finite numbers, got {o.tolist()}")
+    return 2.0 * np.pi * (o[None, :] - o[:, None])
+
+
+def frequency(y: ArrayLike, cfg: CPGConfig) -> FloatArray:
+    """omega_i (rad/s) of eq 4: omega_stance/(exp(-b y)+1) + omega_swing/(exp(b y)+1).
+
+    The logistic is evaluated as ``(1 + tanh(b y / 2)) / 2``, which never overflows.
+    """
+    stance = 0.5 * (1.0 + np.tanh(0.5 * cfg.b * np.asarray(y, dtype=np.float64)))
+    return cfg.omega_stance * stance + cfg.omega_swing * (1.0 - stance)
+
+
+def radius(state: ArrayLike) -> FloatArray:
+    """r_i = sqrt(x_i^2 + y_i^2) of eq 3, shape (4,)."""
+    s = np.asarray(state, dtype=np.float64)
+    return np.hypot(s[:, 0], s[:, 1])
+
+
+def derivative(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig) -> FloatArray:
+    """d(x_i, y_i)/dt of eqs 1-2 for all legs at once, shape (4, 2) (1/s).
+
+    ``theta`` is the (4, 4) matrix of :func:`phase_differences`; the coupling sums
+    ``K (R(theta_ij) (x_j, y_j))`` over ``j != i`` with ``K = cfg.coupling``.
+    """
+    s = np.asarray(state, dtype=np.float64)
+    th = np.asarray(theta, dtype=np.float64)
+    x, y = s[:, 0], s[:, 1]
+    growth = cfg.alpha * (cfg.mu - (x * x + y * y))  # eqs 1-3: alpha (mu - r^2)
+    omega = frequency(y, cfg)  # eq 4
+    gain = cfg.coupling * (1.0 - np.eye(len(s)))  # K_ij, zero on the diagonal
+    cos, sin = np.cos(th), np.sin(th)
+    couple_x = np.sum(gain * (cos * x[None, :] - sin * y[None, :]), axis=1)
+    couple_y = np.sum(gain * (sin * x[None, :] + cos * y[None, :]), axis=1)
+    dx = growth * x - omega * y + couple_x  # eq 1
+    dy = growth * y + omega * x + couple_y  # eq 2
+    return np.column_stack([dx, dy])
+
+
+def rk4_step(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig, dt: float) -> FloatArray:
+    """One classical Runge-Kutta step of eqs 1-2 over ``dt`` (s).
+
+    Stable for ``dt`` up to about 0.01 s with the defaults (the stiffest terms are the radial
+    rate ``2 alpha mu`` and the eq 4 switch, about ``b |omega_swing - omega_stance| / 4``).
+    """
+    s = np.asarray(state, dtype=np.float64)
+    k1 = derivative(s, theta, cfg)
+    k2 = derivative(s + 0.5 * dt * k1, theta, cfg)
+    k3 = derivative(s + 0.5 * dt * k2, theta, cfg)
+    k4 = derivative(s + dt * k3, theta, cfg)
+    return s + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def integrate(
+    state: ArrayLike, theta: ArrayLike, cfg: CPGConfig, dt: float, substeps: int = 1
+) -> FloatArray:
+    """Advance eqs 1-2 by ``dt`` (s) with ``substeps`` equal RK4 steps."""
+    if substeps < 1:
+        raise ValueError(f"substeps must be >= 1, got {substeps}")
+    s = np.asarray(state, dtype=np.float64)
+    h = dt / substeps
+    for _ in range(substeps):
+        s = rk4_step(s, theta, cfg, h)
+    return s
+
+
+def limit_cycle_state(offsets: ArrayLike, phase0: float = 0.0) -> FloatArray:
+    """Unit-circle state with phi_i = phase0 - 2 pi o_i (rad), shape (4, 2).
+
+    ``phase0 = 0`` puts the offset-0 legs at touchdown (AEP, stance start).
+    """
+    o = np.asarray(offsets, dtype=np.float64)
+    if o.shape != (N_LEGS,):
+        raise ValueError(f"offsets must have shape (4,), got {o.shape}")
+    phi = phase0 - 2.0 * np.pi * o
+    return np.column_stack([np.cos(phi), np.sin(phi)])
+
+
+def phases(state: ArrayLike) -> FloatArray:
+    """phi_i = atan2(y_i, x_i) wrapped to [0, 2 pi) (rad), shape (4,)."""
+    s = np.asarray(state, dtype=np.float64)
+    return np.mod(np.arctan2(s[:, 1], s[:, 0]), 2.0 * np.pi)
+
+
+def normalised(state: ArrayLike) -> FloatArray:
+    """The state projected onto the unit circle, (cos phi_i, sin phi_i): amplitude exactly 1."""
+    s = np.asarray(state, dtype=np.float64)
+    r = radius(s)
+    return s / np.where(r > 0.0, r, 1.0)[:, None]
+
+
+def locked_radius(cfg: CPGConfig, n_legs: int = N_LEGS) -> float:
+    """Radius sqrt(mu + (n-1) K / alpha) of the limit cycle at a perfect phase lock."""
+    return math.sqrt(cfg.mu + (n_legs - 1) * cfg.coupling / cfg.alpha)
+
+
+def crossings(before: ArrayLike, after: ArrayLike) -> tuple[BoolArray, BoolArray]:
+    """Legs that crossed phi = 0 (stance start) and phi = pi (swing start) between two states.
+
+    Stance start: ``y`` goes from < 0 to >= 0 with ``x > 0``. Swing start: ``y`` goes from
+    > 0 to <= 0 with ``x < 0``. Valid while a step turns each oscillator by less than pi.
+    """
+    b = np.asarray(before, dtype=np.float64)
+    a = np.asarray(after, dtype=np.float64)
+    stance = (b[:, 1] < 0.0) & (a[:, 1] >= 0.0) & (a[:, 0] > 0.0)
+    swing = (b[:, 1] > 0.0) & (a[:, 1] <= 0.0) & (a[:, 0] < 0.0)
+    return stance, swing
+
+
+class CPG:
+    """Stateful four-leg CPG: gait switching, config changes and phase events.
+
+    ``set_gait`` changes only ``theta_ij``; the eq 1-2 coupling then moves the oscillators
+    smoothly to the new offsets. ``step`` integrates and records in ``last_events`` which legs
+    started stance (crossed phi = 0, touchdown) and swing (crossed phi = pi, lift-off).
+    """
+
+    def __init__(self, cfg: CPGConfig | None = None, gait: str = "trot", phase0: float = 0.0):
+        self.cfg: CPGConfig = CPGConfig() if cfg is None else cfg
+        self.gait: str = gait
+        self.theta: FloatArray = phase_differences(gait_offsets(gait))
+        self.state: FloatArray = limit_cycle_state(gait_offsets(gait), phase0)
+        self.time: float = 0.0
+        none = np.zeros(N_LEGS, dtype=bool)
+        self.last_events: tuple[BoolArray, BoolArray] = (none, none.copy())
+
+    def set_gait(self, gait: str) -> None:
+        """Command a new gait: new theta_ij (eqs 1-2), state untouched."""
+        self.theta = phase_differences(gait_offsets(gait))
+        self.gait = gait
+
+    def set_config(self, cfg: CPGConfig) -> None:
+        """Replace the parameters (e.g. frequencies of eq 4) from the next step on."""
+        self.cfg = cfg
+
+    def step(self, dt: float, substeps: int = 1) -> FloatArray:
+        """Advance by ``dt`` (s) in ``substeps`` RK4 steps; returns the new state (4, 2).
+
+        ``last_events = (stance_started, swing_started)``, bool arrays in ``LEGS`` order,
+        flags the crossings found in any substep.
+        """
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+        if substeps < 1:
+            raise ValueError(f"substeps must be >= 1, got {substeps}")
+        stance = np.zeros(N_LEGS, dtype=bool)
+        swing = np.zeros(N_LEGS, dtype=bool)
+        h = dt / substeps
+        for _ in range(substeps):
+            new = rk4_step(self.state, self.theta, self.cfg, h)
+            st, sw = crossings(self.state, new)
+            stance |= st
+            swing |= sw
+            self.state = new
+        self.time += dt
+        self.last_events = (stance, swing)
+        return self.state
+
+    def phases(self) -> FloatArray:
+        """Current phase of each leg (rad, [0, 2 pi)), ``LEGS`` order."""
+        return phases(self.state)
+
+    def __repr__(self) -> str:
+        phi = ", ".join(f"{leg}={p:.2f}" for leg, p in zip(LEGS, self.phases(), strict=True))
+        return f"CPG(gait={self.gait!r}, t={self.time:.3f}, phases=({phi}))"

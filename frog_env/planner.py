@@ -1,0 +1,333 @@
+"""Gait planning over planar obstacles (paper Algorithm 1), pure numpy.
+
+Once per gait period ``k`` the planner picks a step length ``S_i`` for every foot, the hip
+displacement ``H`` and the gait (trot, walk, or stop). Feet move along straight tracks
+parallel to world x (``LEG_TRACK``), so every set is 1-D: metres along x.
+
+Frames. The *foot frame* of leg ``i`` is its track with its origin at the foot's initial world
+x (``origins[i]``). ``progress[i]`` (the paper's ``L_i``) is the foot's cumulative travel in
+that frame, so the foot stands at world x ``origins[i] + progress[i]``. Feet are *level*
+(posture suits a trot) when their progresses are equal.
+
+Per-leg arrays are in ``LEGS`` order (``("LF", "RF", "LH", "RH")``); the legs are visited in
+the paper's order ``PAPER_SEQUENCE`` (``("RF", "LH", "RH", "LF")``), which fixes which leg a
+stop reason names when several legs are blocked.
+
+Forbidden intervals are inflated by ``PlannerConfig.margin`` before planning; an edge of an
+inflated interval is a valid foothold (``intervals.covering``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from frog_env import intervals
+from frog_env.constants import LEG_INDEX, LEG_TRACK, LEGS, N_LEGS, PAPER_SEQUENCE
+
+FloatArray = NDArray[np.float64]
+Gait = Literal["trot", "walk", "stop"]
+
+LEVEL_TOLERANCE = 1e-9
+"""Lags N_i below this (m) count as 0, so rounding after a posture step still gives a trot."""
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Parameters of Algorithm 1 (lengths in m, angles in rad)."""
+
+    step_length: float = 0.20
+    """Reference step length A (Algorithm 1, line 2); 0.2 m in the paper's experiments."""
+    max_step: float = 0.45
+    """Maximum step length A_max (Algorithm 1, line 3)."""
+    leg_length: float = 0.75
+    """Leg length L (paper sec. II-B), used for the hip-amplitude bound."""
+    max_hip_amplitude: float = 0.4
+    """Largest hip amplitude per half swing (rad), paper sec. II-B."""
+    search_factor: float = 1.2
+    """Search area D_i = [L_i, L_i + search_factor * A_max] (Algorithm 1, line 10)."""
+    margin: float = 0.05
+    """Safety margin (m) added on both sides of every forbidden interval (foot radius 0.03 m
+    plus placement error)."""
+
+    def __post_init__(self) -> None:
+        for name in ("step_length", "max_step", "leg_length", "max_hip_amplitude"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+        if not (math.isfinite(self.margin) and self.margin >= 0):
+            raise ValueError(f"margin must be finite and >= 0, got {self.margin!r}")
+        if not (math.isfinite(self.search_factor) and self.search_factor > 1):
+            raise ValueError(
+                f"search_factor must be finite and > 1 (an unreachable step must exceed "
+                f"A_max), got {self.search_factor!r}"
+            )
+        if self.max_hip_amplitude >= math.pi / 2:
+            raise ValueError(
+                f"max_hip_amplitude must be < pi/2 rad, got {self.max_hip_amplitude!r}"
+            )
+        if not self.step_length < self.max_step:
+            raise ValueError(
+                f"step_length (A = {self.step_length!r}) must be < max_step "
+                f"(A_max = {self.max_step!r})"
+            )
+        if self.max_step > self.max_reach:
+            raise ValueError(
+                f"max_step (A_max = {self.max_step!r}) exceeds the hip-amplitude reach "
+                f"2 L sin(theta_max) = {self.max_reach!r} m"
+            )
+
+    @property
+    def max_reach(self) -> float:
+        """Longest step the hip amplitude allows, 2 L sin(theta_max) (m), eq 7 with
+        theta^+ = theta^- = theta_max (0.584 m with the defaults)."""
+        return 2.0 * self.leg_length * math.sin(self.max_hip_amplitude)
+
+    @property
+    def unreachable_step(self) -> float:
+        """The step 1.2 A_max that marks a foothold out of reach (Algorithm 1, line 30)."""
+        return self.search_factor * self.max_step
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """One period's output of Algorithm 1. Arrays are read-only, ``LEGS`` order, metres.
+
+    ``eq=False``: compare plans field by field with ``np.array_equal``.
+    """
+
+    steps: FloatArray
+    """Step lengths k_S_i (m); all 0 when ``stop``."""
+    hip_displacement: float
+    """k_H = mean of the steps (m), Algorithm 1, line 33; 0 when ``stop``."""
+    gait: Gait
+    progress: FloatArray
+    """Planned k_L_i = k-1_L_i + k_S_i in each foot frame (m), Algorithm 1, line 31."""
+    footholds: FloatArray
+    """The planned footholds in world x (m): ``origins + progress``."""
+    stop: bool
+    """True if a forbidden area is too long to stride over (Algorithm 1, lines 34-35)."""
+    reason: str
+    """Human-readable explanation of the gait choice (names the blocking leg on a stop)."""
+    N: FloatArray
+    """k_N_i = k-1_R - k-1_L_i, lag behind the frontmost foot (m), Algorithm 1, line 13."""
+    M: FloatArray
+    """k_M_i, squared distance (m^2) from the ideal foothold to the nearest available one,
+    Algorithm 1, line 14 (``inf`` if nothing is available)."""
+
+
+def initial_progress() -> FloatArray:
+    """k = 0 progress 0_L_i: every foot at the origin of its own frame (m)."""
+    return np.zeros(N_LEGS, dtype=np.float64)
+
+
+def _frozen(values: ArrayLike) -> FloatArray:
+    arr = np.array(values, dtype=np.float64)
+    arr.setflags(write=False)
+    return arr
+
+
+def _as_legs(values: ArrayLike, name: str) -> FloatArray:
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.shape != (N_LEGS,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be 4 finite numbers (LEGS order), got {arr.tolist()}")
+    return arr
+
+
+def lags(progress_prev: ArrayLike) -> FloatArray:
+    """k_N_i = k-1_R - k-1_L_i with k-1_R = max_i k-1_L_i (m), Algorithm 1, lines 13 and 32.
+
+    Lags below ``LEVEL_TOLERANCE`` are set to exactly 0 (feet level).
+    """
+    progress = np.asarray(progress_prev, dtype=np.float64)
+    lag = float(np.max(progress)) - progress
+    return np.where(lag < LEVEL_TOLERANCE, 0.0, lag)
+
+
+def foot_frame_forbidden(
+    forbidden: tuple[ArrayLike, ArrayLike], origins: ArrayLike, margin: float
+) -> list[FloatArray]:
+    """k_B_i of each leg (Algorithm 1, line 11): its track's intervals, inflated by ``margin``
+    and shifted from world x into the leg's foot frame (m)."""
+    if len(forbidden) != len(set(LEG_TRACK)):
+        raise ValueError(f"forbidden must hold one interval set per track, got {len(forbidden)}")
+    inflated = [intervals.inflate(track, margin) for track in forbidden]
+    return [
+        intervals.shift(inflated[LEG_TRACK[i]], -float(origin))
+        for i, origin in enumerate(np.asarray(origins, dtype=np.float64))
+    ]
+
+
+def nearest_available_sq(
+    blocked: FloatArray, progress: float, ideal: float, cfg: PlannerConfig
+) -> float:
+    """k_M_i = min over y in k_y_i of (y - ideal)^2 (m^2), Algorithm 1, lines 10, 12 and 14.
+
+    The available area is k_D_i minus k_B_i (the paper's line 12 writes D ∩ B); its pieces are
+    closed, so edges of forbidden intervals count. A free ideal point gives 0 even beyond
+    k_D_i (the ideal is always a candidate); ``inf`` if k_D_i is entirely forbidden.
+    """
+    if intervals.covering(blocked, ideal) < 0:
+        return 0.0
+    search_hi = progress + cfg.search_factor * cfg.max_step
+    free = intervals.complement(blocked, progress, search_hi)
+    # Drop the degenerate pieces the window clips out of a forbidden interval (a foot that
+    # stands inside one is not standing on available ground).
+    free = free[[intervals.covering(blocked, 0.5 * (lo + hi)) < 0 for lo, hi in free]]
+    if len(free) == 0:
+        return math.inf
+    nearest = np.clip(ideal, free[:, 0], free[:, 1])
+    return float(np.min((nearest - ideal) ** 2))
+
+
+def edge_steps(blocked: FloatArray, progress: float, ideal: float) -> tuple[float, float]:
+    """(O_i1, O_i2) of Algorithm 1, line 24: steps (m) to the near and far edges of the
+    forbidden interval covering ``ideal``, from the foot at ``progress``.
+
+    ``O_i1`` is clamped to 0 when the foot already stands inside that interval. The full
+    map is used, not only k_D_i, so a long strip gives ``O_i2 > A_max``.
+    """
+    lo, hi = blocked[intervals.covering(blocked, ideal)]
+    return max(float(lo) - progress, 0.0), float(hi) - progress
+
+
+def stride_step(o1: float, o2: float, cfg: PlannerConfig) -> float:
+    """k_S_i of a blocked leg from its edge steps (m), Algorithm 1, lines 25-30."""
+    a_max = cfg.max_step
+    if (a_max - o1) * (a_max - o2) <= 0 and min(o1, o2) != 0:
+        return min(o1, o2)  # line 26: A_max lies between the edges; stop short
+    if a_max > o1 and a_max > o2:
+        return max(o1, o2)  # line 28: both edges reachable; stride over
+    return cfg.unreachable_step  # line 30: unreachable
+
+
+def _walk_step(
+    blocked: FloatArray, progress: float, lag: float, lag_sq: float, cfg: PlannerConfig
+) -> tuple[float, tuple[float, float] | None]:
+    """k_S_i of one leg in a walk period (Algorithm 1, lines 19-30) and, if it was blocked,
+    the foot-frame forbidden interval that blocked it."""
+    if lag_sq == 0.0:
+        # Line 21: posture adjustment, step the lag N_i. Interpretation: if N_i > 0 and the
+        # level foothold L_i + N_i is itself forbidden, use the stride rule with it as ideal.
+        target = progress + lag
+        if lag == 0.0 or intervals.covering(blocked, target) < 0:
+            return lag, None
+        ideal = target
+    else:
+        ideal = progress + cfg.step_length + lag
+    o1, o2 = edge_steps(blocked, progress, ideal)
+    lo, hi = blocked[intervals.covering(blocked, ideal)]
+    return stride_step(o1, o2, cfg), (float(lo), float(hi))
+
+
+def _make_plan(
+    steps: FloatArray,
+    gait: Gait,
+    progress_prev: FloatArray,
+    origins: FloatArray,
+    reason: str,
+    lag: FloatArray,
+    lag_sq: FloatArray,
+) -> Plan:
+    progress = progress_prev + steps
+    return Plan(
+        steps=_frozen(steps),
+        hip_displacement=float(np.mean(steps)),  # Algorithm 1, line 33
+        gait=gait,
+        progress=_frozen(progress),
+        footholds=_frozen(origins + progress),
+        stop=gait == "stop",
+        reason=reason,
+        N=_frozen(lag),
+        M=_frozen(lag_sq),
+    )
+
+
+def plan_period(
+    progress_prev: ArrayLike,
+    origins: ArrayLike,
+    forbidden: tuple[ArrayLike, ArrayLike],
+    cfg: PlannerConfig | None = None,
+) -> Plan:
+    """One period k of Algorithm 1 (lines 5-35).
+
+    Args:
+        progress_prev: k-1_L_i, each foot's cumulative travel in its own frame (m), (4,).
+        origins: world x (m) of each foot frame's origin (the initial foot x), (4,).
+        forbidden: per track (``LEG_TRACK`` index) a normalised set of world-x forbidden
+            intervals (m), as from ``frog_env.intervals``; inflated here by ``cfg.margin``.
+        cfg: planner parameters; defaults to ``PlannerConfig()``.
+
+    Returns:
+        The plan. Trot (all S_i = A) when every ideal foothold is free and the feet are level
+        (lines 16-18, read over all legs); otherwise walk (lines 19-30); a stop, with all
+        steps 0 and ``reason`` naming the leg, when any S_i > A_max (lines 34-35).
+    """
+    cfg = PlannerConfig() if cfg is None else cfg
+    progress = _as_legs(progress_prev, "progress_prev")
+    origin = _as_legs(origins, "origins")
+    blocked = foot_frame_forbidden(forbidden, origin, cfg.margin)
+    lag = lags(progress)
+    order = [LEG_INDEX[leg] for leg in PAPER_SEQUENCE]
+    lag_sq = np.zeros(N_LEGS)
+    for i in order:  # lines 5-14
+        ideal = progress[i] + cfg.step_length + lag[i]
+        lag_sq[i] = nearest_available_sq(blocked[i], progress[i], ideal, cfg)
+
+    if np.all(lag_sq == 0.0) and np.all(lag == 0.0):  # lines 16-18
+        steps = np.full(N_LEGS, cfg.step_length)
+        reason = "trot: every ideal foothold free, feet level"
+        return _make_plan(steps, "trot", progress, origin, reason, lag, lag_sq)
+
+    steps = np.zeros(N_LEGS)
+    blockers: dict[int, tuple[float, float]] = {}
+    for i in order:  # lines 19-30
+        steps[i], blocker = _walk_step(blocked[i], progress[i], lag[i], lag_sq[i], cfg)
+        if blocker is not None:
+            blockers[i] = blocker
+
+    for i in order:  # lines 34-35
+        if steps[i] > cfg.max_step:
+            reason = _stop_reason(i, steps[i], blockers.get(i), origin[i], lag[i], cfg)
+            return _make_plan(np.zeros(N_LEGS), "stop", progress, origin, reason, lag, lag_sq)
+    if blockers:
+        names = ", ".join(LEGS[i] for i in blockers)
+        reason = f"walk: {names} blocked by a forbidden area, footholds at its edges"
+    else:
+        reason = "walk: posture adjustment (lagging feet step N_i to level)"
+    return _make_plan(steps, "walk", progress, origin, reason, lag, lag_sq)
+
+
+def _stop_reason(
+    leg: int,
+    step: float,
+    blocker: tuple[float, float] | None,
+    origin: float,
+    lag: float,
+    cfg: PlannerConfig,
+) -> str:
+    name = LEGS[leg]
+    if blocker is None:
+        return f"stop: {name} lags by N = {lag:.3f} m > A_max = {cfg.max_step:.3f} m"
+    lo, hi = blocker[0] + origin, blocker[1] + origin
+    return (
+        f"stop: {name} cannot stride over forbidden interval [{lo:.3f}, {hi:.3f}] m "
+        f"(world x, inflated by {cfg.margin:.3f} m); step {step:.3f} m > A_max = "
+        f"{cfg.max_step:.3f} m"
+    )
+
+
+def blind_plan(
+    progress_prev: ArrayLike, origins: ArrayLike, cfg: PlannerConfig | None = None
+) -> Plan:
+    """Baseline without a planner ("CPG trot, blind"): always trot with S_i = A, H = A."""
+    cfg = PlannerConfig() if cfg is None else cfg
+    progress = _as_legs(progress_prev, "progress_prev")
+    origin = _as_legs(origins, "origins")
+    steps = np.full(N_LEGS, cfg.step_length)
+    lag = lags(progress)
+    return _make_plan(steps, "trot", progress, origin, "blind trot", lag, np.zeros(N_LEGS))

@@ -1,0 +1,98 @@
+"""Property tests of frog_env.intervals (hypothesis)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from frog_env import intervals as iv
+
+coord = st.floats(-10.0, 10.0, allow_nan=False, allow_infinity=False)
+length = st.floats(1e-3, 3.0, allow_nan=False, allow_infinity=False)
+margins = st.floats(0.0, 1.0, allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def interval_sets(draw: st.DrawFn, max_size: int = 8) -> np.ndarray:
+    """Unsorted, possibly overlapping interval sets of shape (n, 2)."""
+    rows = draw(st.lists(st.tuples(coord, length), max_size=max_size))
+    return np.array([(lo, lo + ln) for lo, ln in rows], dtype=np.float64).reshape(-1, 2)
+
+
+def probes(sets: np.ndarray, extra: list[float]) -> np.ndarray:
+    """Sample points: every edge, midpoints between sorted edges, and some extra points."""
+    edges = np.sort(np.concatenate([sets.ravel(), extra]))
+    mids = 0.5 * (edges[1:] + edges[:-1]) if len(edges) > 1 else np.zeros(0)
+    return np.concatenate([edges, mids])
+
+
+def in_union(sets: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    """Brute-force closed membership of ``xs`` in the union of the rows of ``sets``."""
+    if len(sets) == 0:
+        return np.zeros(xs.shape, dtype=bool)
+    return ((sets[:, 0][None] <= xs[:, None]) & (xs[:, None] <= sets[:, 1][None])).any(axis=1)
+
+
+SETTINGS = settings(max_examples=100, deadline=None)
+
+
+@SETTINGS
+@given(interval_sets())
+def test_merge_is_sorted_and_disjoint(sets: np.ndarray) -> None:
+    out = iv.merge(sets)
+    assert out.shape[1] == 2
+    assert np.all(out[:, 0] < out[:, 1])
+    assert np.all(out[1:, 0] > out[:-1, 1])  # strictly: touching intervals are merged
+
+
+@SETTINGS
+@given(interval_sets(), st.lists(coord, max_size=10))
+def test_merge_covers_exactly_the_union(sets: np.ndarray, extra: list[float]) -> None:
+    xs = probes(sets, extra)
+    out = iv.merge(sets)
+    np.testing.assert_array_equal(in_union(out, xs), in_union(sets, xs))
+    np.testing.assert_array_equal(iv.sample(out, xs), in_union(sets, xs).astype(np.float32))
+
+
+@SETTINGS
+@given(interval_sets())
+def test_merge_is_idempotent(sets: np.ndarray) -> None:
+    once = iv.merge(sets)
+    np.testing.assert_array_equal(iv.merge(once), once)
+
+
+@SETTINGS
+@given(interval_sets(), coord, length)
+def test_clip_and_complement_partition_the_window(
+    sets: np.ndarray, lo: float, width: float
+) -> None:
+    hi = lo + width
+    inside, outside = iv.clip(sets, lo, hi), iv.complement(sets, lo, hi)
+    assert np.all((inside >= lo) & (inside <= hi))
+    assert np.all((outside >= lo) & (outside <= hi))
+    pieces = np.vstack([inside, outside[outside[:, 0] < outside[:, 1]]])
+    np.testing.assert_array_equal(iv.merge(pieces), [[lo, hi]])
+    xs = probes(np.vstack([inside, outside]), [lo, hi])
+    xs = xs[(xs > lo) & (xs < hi)]
+    both = np.array([iv.contains(inside, x) and iv.contains(outside, x) for x in xs], dtype=bool)
+    assert not both.any(), "clip and complement interiors overlap"
+
+
+@SETTINGS
+@given(interval_sets(), margins, margins, st.lists(coord, max_size=10))
+def test_inflate_is_monotone(sets: np.ndarray, m1: float, m2: float, extra: list[float]) -> None:
+    small, large = sorted((m1, m2))
+    a, b = iv.inflate(sets, small), iv.inflate(sets, large)
+    xs = probes(np.vstack([sets, a, b]), extra)
+    assert np.all(iv.sample(sets, xs) <= iv.sample(a, xs))
+    assert np.all(iv.sample(a, xs) <= iv.sample(b, xs))
+    assert iv.longest(a) <= iv.longest(b)
+    np.testing.assert_array_equal(iv.inflate(sets, 0.0), iv.merge(sets))
+
+
+@pytest.mark.parametrize("margin", [-0.1, float("nan"), float("inf")])
+def test_inflate_rejects_bad_margin(margin: float) -> None:
+    with pytest.raises(ValueError, match="margin"):
+        iv.inflate([[0.0, 1.0]], margin)

@@ -1,0 +1,332 @@
+"""Unit and property tests of the gait planner (paper Algorithm 1), hand-computed cases."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from frog_env import intervals
+from frog_env.constants import HIP_X, LEG_INDEX, LEG_TRACK, LEGS
+from frog_env.planner import (
+    Plan,
+    PlannerConfig,
+    blind_plan,
+    edge_steps,
+    initial_progress,
+    lags,
+    nearest_available_sq,
+    plan_period,
+    stride_step,
+)
+
+ORIGINS = np.array(HIP_X)
+EMPTY = np.zeros((0, 2))
+FREE = (EMPTY, EMPTY)
+CFG = PlannerConfig()
+LF, RF, LH, RH = (LEG_INDEX[leg] for leg in ("LF", "RF", "LH", "RH"))
+
+
+def left(*strips: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """A map with forbidden strips (world x, m) on the left track only."""
+    return intervals.merge(np.array(strips)), EMPTY
+
+
+def run_plans(forbidden: tuple[np.ndarray, np.ndarray], periods: int) -> list[Plan]:
+    """Plan ``periods`` periods from the initial stance, feeding each plan's progress back."""
+    progress = initial_progress()
+    plans = []
+    for _ in range(periods):
+        plan = plan_period(progress, ORIGINS, forbidden, CFG)
+        plans.append(plan)
+        if plan.stop:
+            break
+        progress = plan.progress
+    return plans
+
+
+# --- configuration ------------------------------------------------------------------------
+
+
+def test_default_config_matches_paper() -> None:
+    assert (CFG.step_length, CFG.max_step, CFG.leg_length) == (0.20, 0.45, 0.75)
+    assert CFG.max_hip_amplitude == 0.4 and CFG.search_factor == 1.2
+    assert CFG.max_reach == pytest.approx(2 * 0.75 * math.sin(0.4))
+    assert CFG.max_reach > CFG.max_step  # the hip bound never binds with the defaults
+    assert CFG.unreachable_step == pytest.approx(0.54)
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"step_length": 0.0}, "step_length"),
+        ({"max_step": math.nan}, "max_step"),
+        ({"leg_length": -1.0}, "leg_length"),
+        ({"margin": -0.01}, "margin"),
+        ({"search_factor": 1.0}, "search_factor"),
+        ({"max_hip_amplitude": 2.0}, "max_hip_amplitude"),
+        ({"step_length": 0.45}, "step_length"),
+        ({"max_step": 0.6}, "max_step"),
+        ({"max_hip_amplitude": 0.2}, "max_step"),
+    ],
+)
+def test_config_validation(changes: dict[str, float], match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        dataclasses.replace(CFG, **changes)
+
+
+def test_input_validation() -> None:
+    with pytest.raises(ValueError, match="progress_prev"):
+        plan_period(np.zeros(3), ORIGINS, FREE, CFG)
+    with pytest.raises(ValueError, match="origins"):
+        plan_period(initial_progress(), [0, 0, 0, math.inf], FREE, CFG)
+    with pytest.raises(ValueError, match="per track"):
+        plan_period(initial_progress(), ORIGINS, (EMPTY,), CFG)  # type: ignore[arg-type]
+
+
+# --- helpers of lines 13-14 and 24-30 ------------------------------------------------------
+
+
+def test_lags_line_13() -> None:
+    np.testing.assert_allclose(lags([0.1, 0.4, 0.0, 0.4]), [0.3, 0.0, 0.4, 0.0])
+
+
+def test_lags_ignore_rounding() -> None:
+    """(R - L) + L may differ from R by an ulp; such feet are still level (trot next)."""
+    progress = np.array([0.1 + 0.2, 0.3, 0.3 + 1e-12, 0.3])
+    np.testing.assert_array_equal(lags(progress), 0.0)
+    assert plan_period(progress, ORIGINS, FREE, CFG).gait == "trot"
+
+
+def test_nearest_available_sq_line_14() -> None:
+    blocked = np.array([[0.1, 0.3]])
+    assert nearest_available_sq(blocked, 0.0, 0.3, CFG) == 0.0  # edge is free
+    assert nearest_available_sq(blocked, 0.0, 0.5, CFG) == 0.0
+    assert nearest_available_sq(blocked, 0.0, 0.25, CFG) == pytest.approx(0.05**2)
+    assert nearest_available_sq(np.array([[-1.0, 2.0]]), 0.0, 0.2, CFG) == math.inf
+
+
+def test_edge_steps_clamp_and_full_map() -> None:
+    assert edge_steps(np.array([[0.05, 0.35]]), 0.0, 0.2) == pytest.approx((0.05, 0.35))
+    # Foot inside the inflated interval: O1 clamped to 0; far edge beyond the search area.
+    assert edge_steps(np.array([[-0.02, 1.5]]), 0.0, 0.2) == pytest.approx((0.0, 1.5))
+
+
+@pytest.mark.parametrize(
+    ("o1", "o2", "step"),
+    [
+        (0.05, 0.35, 0.35),  # line 28: both reachable, stride over
+        (0.0, 0.30, 0.30),  # line 28: foot at the near edge, stride over
+        (0.05, 0.80, 0.05),  # line 26: A_max between the edges, stop short
+        (0.0, 0.80, 0.54),  # line 30: at the edge of a long strip, unreachable
+        (0.50, 0.90, 0.54),  # line 30: near edge already beyond A_max
+        (0.10, 0.45, 0.10),  # line 26: (A_max - O2) = 0 counts as "between"
+    ],
+)
+def test_stride_step_lines_25_30(o1: float, o2: float, step: float) -> None:
+    assert stride_step(o1, o2, CFG) == pytest.approx(step)
+
+
+# --- hand-computed periods ----------------------------------------------------------------
+
+
+def test_trots_on_free_ground() -> None:
+    plan = plan_period(initial_progress(), ORIGINS, FREE, CFG)
+    assert plan.gait == "trot" and not plan.stop
+    np.testing.assert_allclose(plan.steps, 0.2)
+    assert plan.hip_displacement == pytest.approx(0.2)
+    np.testing.assert_allclose(plan.progress, 0.2)
+    np.testing.assert_allclose(plan.footholds, ORIGINS + 0.2)
+    np.testing.assert_array_equal(plan.N, 0.0)
+    np.testing.assert_array_equal(plan.M, 0.0)
+
+
+def test_trots_when_an_obstacle_does_not_impede() -> None:
+    """An obstacle between the feet and the trot footholds does not force a walk."""
+    plan = plan_period(initial_progress(), ORIGINS, left((0.51, 0.55)), CFG)
+    # inflated [0.46, 0.60]; LF trot foothold 0.65 is free.
+    assert plan.gait == "trot"
+
+
+def test_walk_takes_far_boundary_of_strip() -> None:
+    """Strip [0.55, 0.75] ahead of LF (origin 0.45): inflated [0.50, 0.80], O = (0.05, 0.35)."""
+    plan = plan_period(initial_progress(), ORIGINS, left((0.55, 0.75)), CFG)
+    assert plan.gait == "walk" and not plan.stop
+    assert plan.steps[LF] == pytest.approx(0.75 + CFG.margin - 0.45)
+    assert plan.footholds[LF] == pytest.approx(0.80)
+    np.testing.assert_array_equal(plan.steps[[RF, LH, RH]], 0.0)  # line 21 with N = 0
+    assert plan.hip_displacement == pytest.approx(0.35 / 4)
+    assert plan.M[LF] == pytest.approx(0.15**2)  # ideal 0.2, nearest free 0.05 and 0.35
+    assert "LF" in plan.reason
+
+
+def test_posture_adjustment_after_stride_then_trot() -> None:
+    plans = run_plans(left((0.55, 0.75)), 3)
+    assert [p.gait for p in plans] == ["walk", "walk", "trot"]
+    adjust = plans[1]
+    np.testing.assert_allclose(adjust.N, [0.0, 0.35, 0.35, 0.35])
+    np.testing.assert_allclose(adjust.steps, adjust.N)  # line 21: lagging legs step N_i
+    np.testing.assert_allclose(adjust.progress, 0.35)  # feet level again
+    assert "posture" in adjust.reason
+    np.testing.assert_allclose(plans[2].steps, 0.2)
+
+
+def test_hind_leg_strides_ditch_later() -> None:
+    """The paper's sequence: walk (fore), walk (posture), trot, then LH strides the ditch."""
+    plans = run_plans(left((0.55, 0.75)), 8)
+    gaits = [p.gait for p in plans]
+    assert gaits == ["walk", "walk", "trot", "trot", "trot", "walk", "walk", "trot"]
+    # LH reaches the inflated edge 0.50 by trotting, then strides to the far edge 0.80.
+    assert plans[4].footholds[LH] == pytest.approx(0.50)
+    assert plans[5].steps[LH] == pytest.approx(0.30)
+    assert plans[5].footholds[LH] == pytest.approx(0.80)
+
+
+def test_stops_before_strip_longer_than_max_step() -> None:
+    """Strip [0.55, 1.2]: inflated [0.50, 1.25]; LF steps to its near edge, then stops."""
+    plans = run_plans(left((0.55, 1.20)), 5)
+    assert [p.gait for p in plans] == ["walk", "stop"]
+    assert plans[0].steps[LF] == pytest.approx(0.05)
+    stop = plans[1]
+    assert stop.stop
+    np.testing.assert_array_equal(stop.steps, 0.0)
+    assert stop.hip_displacement == 0.0
+    np.testing.assert_array_equal(stop.progress, plans[0].progress)
+    assert "LF" in stop.reason and "[0.500, 1.250]" in stop.reason
+
+
+def test_stops_at_once_when_foot_is_at_long_strip() -> None:
+    plan = plan_period(initial_progress(), ORIGINS, left((0.50, 1.50)), CFG)
+    assert plan.stop and plan.gait == "stop"
+    np.testing.assert_allclose(plan.footholds, ORIGINS)
+
+
+def test_posture_target_forbidden_uses_stride_rule() -> None:
+    """Interpretation: LH lags 0.3 m; L + N (world -0.15) is forbidden, L + A + N is free.
+
+    Forbidden [-0.25, -0.10] -> inflated [-0.30, -0.05] -> LH frame [0.15, 0.40]:
+    O = (0.15, 0.40), both < A_max, so LH strides to the far edge (world -0.05).
+    """
+    progress = np.array([0.3, 0.3, 0.0, 0.3])
+    plan = plan_period(progress, ORIGINS, left((-0.25, -0.10)), CFG)
+    assert plan.gait == "walk"
+    assert plan.M[LH] == 0.0  # the literal line 21 would step LH into the strip
+    assert plan.steps[LH] == pytest.approx(0.40)
+    assert plan.footholds[LH] == pytest.approx(-0.05)
+    np.testing.assert_array_equal(plan.steps[[LF, RF, RH]], 0.0)
+
+
+def test_posture_ideal_beyond_search_area_counts_as_free() -> None:
+    """N = 0.4: ideal L + A + N = 0.6 > L + 1.2 A_max = 0.54, free -> step N."""
+    plan = plan_period(np.array([0.4, 0.4, 0.0, 0.0]), ORIGINS, FREE, CFG)
+    assert plan.gait == "walk"
+    np.testing.assert_allclose(plan.steps, [0.0, 0.0, 0.4, 0.4])
+
+
+def test_stops_when_lag_exceeds_max_step() -> None:
+    plan = plan_period(np.array([0.5, 0.5, 0.0, 0.0]), ORIGINS, FREE, CFG)
+    assert plan.stop
+    assert plan.reason.startswith("stop: LH")  # LH is visited before RH (PAPER_SEQUENCE)
+
+
+def test_margin_moves_the_boundary_foothold() -> None:
+    plan = plan_period(
+        initial_progress(), ORIGINS, left((0.55, 0.75)), dataclasses.replace(CFG, margin=0.0)
+    )
+    assert plan.footholds[LF] == pytest.approx(0.75)
+
+
+def test_right_track_is_used_for_right_legs() -> None:
+    plan = plan_period(initial_progress(), ORIGINS, (EMPTY, np.array([[0.55, 0.75]])), CFG)
+    assert plan.steps[RF] == pytest.approx(0.35)
+    assert plan.steps[LF] == 0.0
+
+
+def test_blind_plan_always_trots() -> None:
+    plan = blind_plan(initial_progress(), ORIGINS, CFG)
+    assert plan.gait == "trot"
+    np.testing.assert_allclose(plan.steps, CFG.step_length)
+    assert plan.hip_displacement == pytest.approx(CFG.step_length)
+    np.testing.assert_allclose(blind_plan(plan.progress, ORIGINS).footholds, ORIGINS + 0.4)
+
+
+def test_plan_arrays_are_read_only() -> None:
+    plan = plan_period(initial_progress(), ORIGINS, FREE, CFG)
+    for arr in (plan.steps, plan.progress, plan.footholds, plan.N, plan.M):
+        with pytest.raises(ValueError):
+            arr[0] = 1.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        plan.gait = "walk"  # type: ignore[misc]
+
+
+# --- properties on random maps ------------------------------------------------------------
+
+strips = st.lists(
+    st.tuples(st.floats(-1.0, 3.0), st.floats(0.02, 0.8)), min_size=0, max_size=5
+).map(lambda rows: intervals.merge([(lo, lo + w) for lo, w in rows]))
+maps = st.tuples(strips, strips)
+progresses = st.lists(st.floats(0.0, 0.6), min_size=4, max_size=4).map(np.array)
+
+
+def strictly_inside(forbidden: tuple[np.ndarray, np.ndarray], leg: int, x: float) -> bool:
+    """``x`` (world) inside an inflated interval of the leg's track, beyond rounding."""
+    inflated = intervals.inflate(forbidden[LEG_TRACK[leg]], CFG.margin)
+    return bool(np.any((inflated[:, 0] + 1e-9 < x) & (x < inflated[:, 1] - 1e-9)))
+
+
+def feet_free(forbidden: tuple[np.ndarray, np.ndarray], world: np.ndarray) -> bool:
+    return not any(strictly_inside(forbidden, i, world[i]) for i in range(len(LEGS)))
+
+
+@settings(max_examples=300, deadline=None)
+@given(maps, progresses)
+def test_plan_properties(forbidden: tuple[np.ndarray, np.ndarray], progress: np.ndarray) -> None:
+    assume(feet_free(forbidden, ORIGINS + progress))
+    plan = plan_period(progress, ORIGINS, forbidden, CFG)
+    again = plan_period(progress.copy(), ORIGINS, forbidden, CFG)
+    for field in ("steps", "progress", "footholds", "N", "M"):
+        np.testing.assert_array_equal(getattr(plan, field), getattr(again, field))
+    assert (plan.gait, plan.reason, plan.hip_displacement) == (
+        again.gait,
+        again.reason,
+        again.hip_displacement,
+    )
+    assert np.all(plan.steps >= 0)
+    assert plan.hip_displacement == pytest.approx(float(np.mean(plan.steps)))
+    np.testing.assert_allclose(plan.progress, progress + plan.steps)
+    if plan.stop:
+        np.testing.assert_array_equal(plan.steps, 0.0)
+        return
+    assert np.all(plan.steps <= CFG.max_step)
+    assert feet_free(forbidden, plan.footholds), (plan.footholds, plan.reason)
+    if plan.gait == "trot":
+        np.testing.assert_allclose(plan.steps, CFG.step_length)
+
+
+@settings(max_examples=100, deadline=None)
+@given(progresses)
+def test_posture_adjustment_levels_feet_on_free_ground(progress: np.ndarray) -> None:
+    """Lines 19-21 then 16-18: after one posture walk (lags <= A_max) the robot trots."""
+    first = plan_period(progress, ORIGINS, FREE, CFG)
+    assume(not first.stop)
+    second = plan_period(first.progress, ORIGINS, FREE, CFG)
+    assert second.gait == "trot"
+
+
+@settings(max_examples=60, deadline=None)
+@given(maps)
+def test_repeated_planning_never_lands_inside(forbidden: tuple[np.ndarray, np.ndarray]) -> None:
+    """From the initial stance, every period's footholds are free until the plan stops."""
+    assume(feet_free(forbidden, ORIGINS))
+    progress = initial_progress()
+    for _ in range(25):
+        plan = plan_period(progress, ORIGINS, forbidden, CFG)
+        if plan.stop:
+            break
+        assert feet_free(forbidden, plan.footholds), (plan.footholds, plan.reason)
+        assert np.all(plan.progress >= progress)
+        progress = plan.progress
