@@ -1,0 +1,375 @@
+"""The paper's controller as a scripted policy: planner -> amplitudes -> CPG -> joints -> torques.
+
+:class:`ScriptedController` runs once per control step. Each gait period (it starts when RF,
+the first leg of the paper's sequence, lifts off) it reads the *realised* footholds and the
+perceived forbidden map and asks the planner (Algorithm 1) for the steps S_i, the hip
+displacement H and the gait. Each leg then turns its step into amplitudes at its own phase
+events:
+
+* at touchdown (stance start) the backward amplitude theta-_i from eq. 6 (the stance sweep);
+* at lift-off (swing start), and again at every control step of the swing, the forward
+  amplitude theta+_i (eq. 7) or the short-step saturation u_i (eq. 8), so that the foot lands
+  on the planned world foothold given where the hip really is and how fast the trunk really
+  moves (closing the loop on reality rather than on the plan).
+
+Extension (documented in docs/paper-mapping.md): a heading correction that lengthens the steps
+of one side and shortens the other's, because a pitch-only robot cannot turn yet yaws in
+physics. A residual (``step_residual``) can be added to the planner's S_i before amplitude
+adjustment; that is the hook of ``FrogCrossFoothold-v0``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from frog_env import constants as C
+from frog_env import robot
+from frog_env.amplitude import AmplitudeConfig, Amplitudes, adjust
+from frog_env.control import ControlConfig, InverseDynamics, actuator_command
+from frog_env.cpg import CPG, CPGConfig, normalised
+from frog_env.joint_targets import JointTargetConfig, joint_targets
+from frog_env.perception import ForbiddenMap
+from frog_env.planner import Plan, PlannerConfig, blind_plan, plan_period
+
+FloatArray = NDArray[np.float64]
+RF = C.LEG_INDEX["RF"]
+CONTACT_FORCE = 5.0
+"""Touch force (N) above which a leg is treated with the stance sub-model."""
+SIDE = np.array([1.0 if y > 0 else -1.0 for y in C.HIP_Y])
+"""+1 for the left legs, -1 for the right legs."""
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Every parameter of the scripted baseline, with the paper's defaults where it has one."""
+
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    amplitude: AmplitudeConfig = field(
+        default_factory=lambda: AmplitudeConfig(leg_length=C.LEG_LENGTH_EFFECTIVE)
+    )
+    joints: JointTargetConfig = field(default_factory=JointTargetConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)
+    trot: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(0.8, 0.6))
+    walk: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(1.2, 0.8))
+    mode: Literal["planner", "blind"] = "planner"
+    """"blind": CPG trot with S_i = A everywhere (no planner), a leaderboard entry."""
+    cpg_substeps: int = 4
+    start_ramp: float = 0.5
+    """Seconds over which the knee lift fades in at the start (s)."""
+    heading_gain: float = 0.5
+    """Fraction of the yaw error corrected per period by the side-to-side step difference."""
+    lateral_gain: float = 0.5
+    """Desired yaw (rad) per metre of lateral drift, steering back to the centre line."""
+    max_heading_step: float = 0.04
+    """Largest heading correction added to or removed from a step (m)."""
+    foothold_feedback: bool = True
+    """Retarget theta+ during each swing from the measured hip and trunk velocity (else the
+    planned eq. 7 amplitude is used open loop, as in the paper)."""
+    max_foothold_correction: float = 0.05
+    """Largest change (m) of a landing point, relative to the hip, made by the retargeting:
+    the foot stays near where eq. 7 puts it, so it keeps catching the trunk."""
+    velocity_time_constant: float = 0.4
+    """Filter time constant (s) of the trunk velocity used to predict the hip at touchdown."""
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("planner", "blind"):
+            raise ValueError(f"ControllerConfig.mode={self.mode!r} must be 'planner' or 'blind'")
+        for name in (
+            "start_ramp",
+            "heading_gain",
+            "lateral_gain",
+            "max_heading_step",
+            "velocity_time_constant",
+        ):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"ControllerConfig.{name}={value!r} must be finite and >= 0")
+
+
+@dataclass
+class PeriodLog:
+    """What the controller planned in one period (for metrics and plots)."""
+
+    t: float
+    gait: str
+    steps: FloatArray
+    footholds: FloatArray
+    hip_displacement: float
+    reason: str
+
+
+@dataclass
+class FootholdLog:
+    """A touchdown compared with the foothold planned for it."""
+
+    leg: int
+    t: float
+    planned_x: float
+    actual_x: float
+
+    @property
+    def error(self) -> float:
+        return self.actual_x - self.planned_x
+
+
+class ScriptedController:
+    """Wires planner -> amplitude -> CPG -> joint targets -> PD/ID torques (see module doc)."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        ids: robot.RobotIds,
+        dt: float,
+        cfg: ControllerConfig | None = None,
+    ):
+        self.cfg = cfg or ControllerConfig()
+        self.model, self.ids, self.dt = model, ids, float(dt)
+        self.id_model = InverseDynamics(model, ids)
+        self.reset_state()
+
+    # ---- lifecycle ------------------------------------------------------------------------
+    def reset_state(self) -> None:
+        self.cpg = CPG(self.cfg.trot, gait="trot", phase0=np.pi - 1e-3)
+        self.amps = Amplitudes.zeros()
+        self.planned = Amplitudes.zeros()
+        self.origins = np.asarray(C.HIP_X, dtype=np.float64).copy()
+        self.targets = self.origins.copy()
+        self.plan: Plan | None = None
+        self.planned_footholds = self.origins.copy()
+        self.step_residual = np.zeros(C.N_LEGS)
+        self.stopping = False
+        self.halted = False
+        self._stop_swings = np.zeros(C.N_LEGS, dtype=bool)
+        self.periods: list[PeriodLog] = []
+        self.footholds: list[FootholdLog] = []
+        self.clip_events = 0
+        self._v = 0.0
+        self._q_hist: list[FloatArray] = []
+        self._t = 0.0
+        self._swing_t = np.zeros(C.N_LEGS)
+        self.new_period = False
+        self.H_plan = 0.0
+
+    def reset(self, data: mujoco.MjData) -> None:
+        """Start of an episode: foot frames at the feet's initial positions."""
+        self.reset_state()
+        feet = robot.foot_positions(data, self.ids)
+        self.origins = feet[:, 0].copy()
+        self.targets = self.origins.copy()
+        self.planned_footholds = self.origins.copy()
+
+    # ---- per control step -----------------------------------------------------------------
+    def command(self, data: mujoco.MjData, fmap: ForbiddenMap) -> FloatArray:
+        """Actuator commands (ctrl, 8) for this control step."""
+        cfg = self.cfg
+        self._t += self.dt
+        alpha = min(1.0, self.dt / max(cfg.velocity_time_constant, 1e-9))
+        self._v += alpha * (float(data.qvel[0]) - self._v)
+        self.new_period = False
+        if self.halted:
+            return self._hold(data)
+        self.cpg.step(self.dt, cfg.cpg_substeps)
+        stance_started, swing_started = self.cpg.last_events
+        if swing_started[RF]:
+            self._plan(data, fmap)
+        for i in np.nonzero(stance_started)[0]:
+            self._start_stance(int(i), data)
+        for i in np.nonzero(swing_started)[0]:
+            self._swing_t[i] = 0.0
+            if self.stopping:
+                self._stop_swings[i] = True
+        self._swing_t += self.dt
+        self._retarget_swings(data)
+        if self.stopping and self._stop_swings.all() and not swing_started.any():
+            if np.all(self.cpg.state[:, 1] > 0.0):
+                self.halted = True
+                return self._hold(data)
+        return self._torques(data)
+
+    def on_touchdown(self, leg: int, x: float, t: float) -> None:
+        """Record a realised foothold against the one planned for that swing."""
+        self.footholds.append(FootholdLog(leg, t, float(self.targets[leg]), float(x)))
+
+    # ---- planning ---------------------------------------------------------------------------
+    def _progress(self, data: mujoco.MjData) -> FloatArray:
+        """k-1_L_i: realised foothold of each foot on the ground, else its planned one."""
+        feet = robot.foot_positions(data, self.ids)[:, 0]
+        in_swing = self.cpg.state[:, 1] < 0.0
+        x = np.where(in_swing, self.targets, feet)
+        return x - self.origins
+
+    def _plan(self, data: mujoco.MjData, fmap: ForbiddenMap) -> None:
+        cfg = self.cfg
+        progress = self._progress(data)
+        if cfg.mode == "blind":
+            plan = blind_plan(progress, self.origins, cfg.planner)
+        else:
+            plan = plan_period(progress, self.origins, fmap.tracks, cfg.planner)
+        self.plan = plan
+        self.new_period = True
+        if plan.stop:
+            self.stopping = True
+            steps = np.zeros(C.N_LEGS)
+        else:
+            steps = np.asarray(plan.steps, dtype=np.float64) + self.step_residual
+        # Amplitudes (eqs 6-7) from the planner's steps; the heading correction only moves
+        # the swing targets, and the trunk yaws because each stance ends at the same place
+        # relative to its own foothold.
+        self.H_plan = float(np.mean(steps))
+        self._plan_amplitudes(steps)
+        if not plan.stop:
+            self._steer(self._heading_correction(data))
+        self.planned_footholds = self.origins + progress + steps
+        self.periods.append(
+            PeriodLog(
+                self._t,
+                plan.gait,
+                steps.copy(),
+                self.planned_footholds.copy(),
+                float(np.mean(steps)),
+                plan.reason,
+            )
+        )
+        gait = "walk" if plan.gait != "trot" else "trot"
+        if gait != self.cpg.gait:
+            self.cpg.set_gait(gait)
+            self.cpg.set_config(cfg.walk if gait == "walk" else cfg.trot)
+
+    def _plan_amplitudes(self, steps: FloatArray) -> None:
+        """Eqs 6-7 (+ the H rules and eq. 8's u) for this period, in the hip frame.
+
+        The hip moves ``duty x H`` during a stance (eq. 6's k_H) and the rest of the period's
+        H while a leg swings, so the hip-frame swing of eq. 7 is ``S_i - (1 - duty) H``.
+        """
+        duty = (
+            self.cfg.walk if self.plan is not None and self.plan.gait == "walk" else self.cfg.trot
+        ).duty_factor
+        H = self.H_plan
+        S_rel = np.asarray(steps) - (1.0 - duty) * H
+        prev = self.planned
+        self.planned = (
+            adjust(duty * H, S_rel, prev, self.cfg.amplitude) if H > 0 else Amplitudes.zeros()
+        )
+        self.clip_events += int(np.count_nonzero(self.planned.clipped))
+
+    def _heading_correction(self, data: mujoco.MjData) -> FloatArray:
+        """Extension: per-leg extra stance sweep (m) that steers yaw to -lateral_gain * y.
+
+        A pitch-only robot cannot turn, but its trunk yaws when the left hips travel further
+        than the right ones. Half the needed side-to-side difference is added to the stance
+        sweep of one side's legs and removed from the other's.
+        """
+        cfg = self.cfg
+        yaw, _, _ = robot.yaw_pitch_roll(data.qpos[3:7])
+        yaw_des = float(np.clip(-cfg.lateral_gain * float(data.qpos[1]), -0.08, 0.08))
+        track_width = abs(C.TRACK_Y[0] - C.TRACK_Y[1])
+        diff = cfg.heading_gain * (yaw - yaw_des) * track_width
+        half = float(np.clip(0.5 * diff, -cfg.max_heading_step, cfg.max_heading_step))
+        return SIDE * half
+
+    def _steer(self, sweep: FloatArray) -> None:
+        """Add ``sweep`` (m) to each leg's planned stance sweep through its theta-."""
+        cfg = self.cfg.amplitude
+        lim = np.sin(cfg.max_amplitude)
+        ratio = np.sin(self.planned.theta_minus) + sweep / cfg.leg_length
+        theta_minus = np.arcsin(np.clip(ratio, 0.0, lim))
+        self.planned = Amplitudes(
+            self.planned.theta_plus, theta_minus, self.planned.u, self.planned.clipped
+        )
+
+    # ---- amplitudes at phase events ---------------------------------------------------------
+    def _stance_hip_displacement(self) -> float:
+        """k_H of eq. 6 read as the hip travel during one stance: duty x mean step (m)."""
+        return self.H_plan * self.cpg.cfg.duty_factor
+
+    def _start_stance(self, i: int, data: mujoco.MjData) -> None:
+        """Touchdown phase of leg i: latch theta-_i of the period's planned amplitudes (eq. 6).
+
+        The planned amplitudes come from eqs 6-7 with the *planned* previous amplitudes, so
+        every stance ends at the same place relative to its foothold whatever the swing
+        retargeting did: that ties the trunk to the footholds.
+        """
+        tm = self.amps.theta_minus.copy()
+        tm[i] = self.planned.theta_minus[i]
+        self.amps = Amplitudes(
+            self.amps.theta_plus.copy(), tm, self.amps.u.copy(), self.amps.clipped.copy()
+        )
+
+    def _retarget_swings(self, data: mujoco.MjData) -> None:
+        """Eq. 7 / eq. 8 for every leg in swing, from the measured hip and trunk velocity."""
+        cfg = self.cfg.amplitude
+        L = cfg.leg_length
+        in_swing = self.cpg.state[:, 1] < 0.0
+        if not in_swing.any():
+            return
+        if not self.cfg.foothold_feedback:
+            tp, u = self.amps.theta_plus.copy(), self.amps.u.copy()
+            tp[in_swing] = self.planned.theta_plus[in_swing]
+            u[in_swing] = self.planned.u[in_swing]
+            self.targets[in_swing] = self.planned_footholds[in_swing]
+            self.amps = Amplitudes(tp, self.amps.theta_minus.copy(), u, self.amps.clipped.copy())
+            return
+        hips = robot.hip_positions(data, self.ids)[:, 0]
+        t_swing = np.pi / self.cpg.cfg.omega_swing
+        remaining = np.clip(t_swing - self._swing_t, 0.0, None)
+        tp, u = self.amps.theta_plus.copy(), self.amps.u.copy()
+        for i in np.nonzero(in_swing)[0]:
+            target = (
+                self.planned_footholds[i] if not self.stopping else hips[i] + self._v * remaining[i]
+            )
+            self.targets[i] = target
+            hip_td = hips[i] + self._v * remaining[i]
+            nominal = L * np.sin(self.planned.theta_plus[i]) - self.planned.u[i]
+            lim_c = self.cfg.max_foothold_correction
+            offset = nominal + float(np.clip(target - hip_td - nominal, -lim_c, lim_c))
+            ratio = offset / L
+            lim = np.sin(cfg.max_amplitude)
+            if abs(ratio) > lim:
+                self.clip_events += 1
+            ratio = float(np.clip(ratio, -lim, lim))
+            if ratio >= 0:
+                tp[i], u[i] = np.arcsin(ratio), 0.0
+            else:
+                tp[i], u[i] = 0.0, -ratio * L
+        self.amps = Amplitudes(tp, self.amps.theta_minus.copy(), u, self.amps.clipped.copy())
+
+    # ---- joint targets and torques ----------------------------------------------------------
+    def _targets_at(self, state: FloatArray) -> FloatArray:
+        cfg = self.cfg
+        scale = 1.0 if cfg.start_ramp <= 0 else min(1.0, self._t / cfg.start_ramp)
+        return joint_targets(normalised(state), self.amps, cfg.amplitude, cfg.joints, scale)
+
+    def _torques(self, data: mujoco.MjData) -> FloatArray:
+        q_des = self._targets_at(self.cpg.state)
+        from frog_env.cpg import rk4_step
+
+        ahead = rk4_step(self.cpg.state, self.cpg.theta, self.cpg.cfg, self.dt)
+        q_next = self._targets_at(ahead)
+        q_prev = self._q_hist[-1] if self._q_hist else q_des
+        qd_des = (q_next - q_prev) / (2 * self.dt)
+        qdd_des = (q_next - 2 * q_des + q_prev) / (self.dt * self.dt)
+        self._q_hist = [q_des]
+        # Stance sub-model for the legs whose touch sensor says they carry load.
+        stance = (self.cpg.state[:, 1] >= 0.0) & (robot.foot_forces(data, self.ids) > CONTACT_FORCE)
+        tau = (
+            self.id_model.torques(data, qdd_des, stance)
+            if self.cfg.control.feedforward
+            else np.zeros(8)
+        )
+        self.last_q_des = q_des
+        return actuator_command(q_des, qd_des, tau, self.ids, self.cfg.control)
+
+    def _hold(self, data: mujoco.MjData) -> FloatArray:
+        """After a stop: hold the legs vertical at the stance knee, with gravity feed-forward."""
+        knee = np.full(C.N_LEGS, self.cfg.joints.knee_stance)
+        from frog_env.joint_targets import joints_from_leg
+
+        q_des = joints_from_leg(np.zeros(C.N_LEGS), knee)
+        tau = self.id_model.torques(data, np.zeros(8), np.ones(C.N_LEGS, dtype=bool))
+        self.last_q_des = q_des
+        return actuator_command(q_des, np.zeros(8), tau, self.ids, self.cfg.control)

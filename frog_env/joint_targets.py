@@ -1,0 +1,92 @@
+"""Oscillator state + amplitudes -> joint position targets (pure numpy).
+
+The hip follows x_i through the amplitude adjustment (eqs 5 and 8) as a *leg angle*, the
+knee flexes with y_i while y_i < 0 (swing) to lift the foot and stays at its stance flexion
+while y_i >= 0 (paper, section II-A: "x_i is the hip joint trajectory, y_i (when y_i < 0) the
+knee joint trajectory"). The leg angle becomes a hip joint angle through the knee
+compensation of :mod:`frog_env.constants` (``hip = leg_angle + knee / 2``), so a knee flexion
+shortens the leg without moving the foot fore or aft.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from frog_env import constants as C
+from frog_env.amplitude import AmplitudeConfig, Amplitudes, hip_signal
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class JointTargetConfig:
+    """Knee trajectory parameters (rad)."""
+
+    knee_stance: float = C.KNEE_STANCE
+    """Knee flexion in stance and at rest."""
+    knee_lift: float = 0.8
+    """Extra knee flexion at mid-swing (y_i = -1): about 0.12 m of foot clearance."""
+    stance_profile: Literal["linear", "cosine"] = "linear"
+    """How x_i drives the hip in stance. "cosine": x_i itself (the paper), so the hip sweeps
+    fastest at mid-stance and stops at both ends; "linear": ``(2/pi) asin(x_i)``, the same
+    end points at a constant sweep speed, so overlapping stance legs agree on one trunk
+    velocity (extension, see docs/paper-mapping.md). The swing always follows x_i."""
+
+    def __post_init__(self) -> None:
+        if self.stance_profile not in ("linear", "cosine"):
+            raise ValueError(
+                f"JointTargetConfig.stance_profile={self.stance_profile!r} must be "
+                "'linear' or 'cosine'"
+            )
+        for name in ("knee_stance", "knee_lift"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"JointTargetConfig.{name}={value!r} must be finite and >= 0")
+
+
+def knee_angle(y: ArrayLike, cfg: JointTargetConfig) -> FloatArray:
+    """Knee flexion (rad): stance value plus ``knee_lift * (-y)`` while y < 0 (swing)."""
+    y = np.asarray(y, dtype=np.float64)
+    return cfg.knee_stance + cfg.knee_lift * np.maximum(-y, 0.0)
+
+
+def shaped_hip_input(x: ArrayLike, y: ArrayLike, cfg: JointTargetConfig) -> FloatArray:
+    """The oscillator output fed to eq. 5: x_i, or ``(2/pi) asin(x_i)`` in stance if linear."""
+    x = np.clip(np.asarray(x, dtype=np.float64), -1.0, 1.0)
+    if cfg.stance_profile == "cosine":
+        return x
+    return np.where(np.asarray(y) >= 0.0, (2.0 / np.pi) * np.arcsin(x), x)
+
+
+def joints_from_leg(leg_angle: ArrayLike, knee: ArrayLike) -> FloatArray:
+    """Interleave (hip, knee) per leg in JOINT_NAMES order; hip = leg angle + knee / 2."""
+    leg_angle = np.asarray(leg_angle, dtype=np.float64)
+    knee = np.asarray(knee, dtype=np.float64)
+    q = np.empty(2 * C.N_LEGS)
+    q[0::2] = leg_angle + 0.5 * knee
+    q[1::2] = knee
+    return q
+
+
+def joint_targets(
+    state: ArrayLike,
+    amps: Amplitudes,
+    amp_cfg: AmplitudeConfig,
+    cfg: JointTargetConfig,
+    scale: float = 1.0,
+) -> FloatArray:
+    """The 8 joint targets (rad) for CPG state (4, 2); ``scale`` in [0, 1] fades the gait in."""
+    s = np.asarray(state, dtype=np.float64)
+    leg = scale * hip_signal(shaped_hip_input(s[:, 0], s[:, 1], cfg), amps, amp_cfg)
+    knee = cfg.knee_stance + scale * (knee_angle(s[:, 1], cfg) - cfg.knee_stance)
+    return joints_from_leg(leg, knee)
+
+
+def leg_angles(q: ArrayLike) -> FloatArray:
+    """Inverse of :func:`joints_from_leg` for the hips: leg angle = hip - knee / 2 (rad)."""
+    q = np.asarray(q, dtype=np.float64)
+    return q[0::2] - 0.5 * q[1::2]
