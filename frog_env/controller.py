@@ -20,6 +20,7 @@ adjustment; that is the hook of ``FrogCrossFoothold-v0``.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -42,6 +43,8 @@ CONTACT_FORCE = 5.0
 """Touch force (N) above which a leg is treated with the stance sub-model."""
 SIDE = np.array([1.0 if y > 0 else -1.0 for y in C.HIP_Y])
 """+1 for the left legs, -1 for the right legs."""
+TROT_FIRST = np.array([leg in ("RF", "LH") for leg in C.LEGS])
+"""The trot pair that swings first (the paper's RF+LH)."""
 
 
 @dataclass(frozen=True)
@@ -54,16 +57,16 @@ class ControllerConfig:
     )
     joints: JointTargetConfig = field(default_factory=JointTargetConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
-    trot: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(0.8, 0.6))
+    trot: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(0.8, 0.75))
     walk: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(1.2, 0.8))
     mode: Literal["planner", "blind"] = "planner"
     """"blind": CPG trot with S_i = A everywhere (no planner), a leaderboard entry."""
     cpg_substeps: int = 4
-    start_ramp: float = 0.5
+    start_ramp: float = 0.15
     """Seconds over which the knee lift fades in at the start (s)."""
-    heading_gain: float = 0.5
+    heading_gain: float = 1.0
     """Fraction of the yaw error corrected per period by the side-to-side step difference."""
-    lateral_gain: float = 0.5
+    lateral_gain: float = 2.0
     """Desired yaw (rad) per metre of lateral drift, steering back to the centre line."""
     max_heading_step: float = 0.04
     """Largest heading correction added to or removed from a step (m)."""
@@ -75,6 +78,14 @@ class ControllerConfig:
     the foot stays near where eq. 7 puts it, so it keeps catching the trunk."""
     velocity_time_constant: float = 0.4
     """Filter time constant (s) of the trunk velocity used to predict the hip at touchdown."""
+    trot_stagger: bool = True
+    """Extension: plan in foot frames where the natural trot stagger (second pair A/2 ahead)
+    counts as level, start the trot with a half step of the first pair, and start eq. 6 from
+    the symmetric steady-trot split (see ``_frame_shift`` and ``reset``)."""
+    progress_tolerance: float = 0.12
+    """Extension: a foot on the ground whose realised foothold is within this distance (m) of
+    the one planned for it counts as standing on the planned one in k-1_L_i, so placement
+    errors below the planner's margin neither accumulate nor trigger posture walks."""
 
     def __post_init__(self) -> None:
         if self.mode not in ("planner", "blind"):
@@ -140,6 +151,7 @@ class ScriptedController:
         self.origins = np.asarray(C.HIP_X, dtype=np.float64).copy()
         self.targets = self.origins.copy()
         self.plan: Plan | None = None
+        self.plan_count = 0
         self.planned_footholds = self.origins.copy()
         self.step_residual = np.zeros(C.N_LEGS)
         self.stopping = False
@@ -154,6 +166,10 @@ class ScriptedController:
         self._swing_t = np.zeros(C.N_LEGS)
         self.new_period = False
         self.H_plan = 0.0
+        self._proposal_progress = np.zeros(C.N_LEGS)
+        self._events = (np.zeros(C.N_LEGS, dtype=bool), np.zeros(C.N_LEGS, dtype=bool))
+        self.amplitude_residual = np.zeros((C.N_LEGS, 2))
+        self.amplitude_floored = False
 
     def reset(self, data: mujoco.MjData) -> None:
         """Start of an episode: foot frames at the feet's initial positions."""
@@ -162,21 +178,47 @@ class ScriptedController:
         self.origins = feet[:, 0].copy()
         self.targets = self.origins.copy()
         self.planned_footholds = self.origins.copy()
+        if self.cfg.trot_stagger:
+            # Eq. 6 carries each leg's theta+/theta- split from period to period unchanged, so
+            # its initial condition decides the split forever: start from the symmetric
+            # steady trot split (foot lands as far ahead of its hip as it lifts off behind),
+            # the one that matches the staggered footholds, instead of the standstill zeros
+            # (with them the paper's H-halving gives each pair a lopsided split).
+            H_st = self.cfg.trot.duty_factor * self.cfg.planner.step_length
+            th = float(np.arcsin(0.5 * H_st / self.cfg.amplitude.leg_length))
+            self.planned = Amplitudes(np.full(C.N_LEGS, th), np.full(C.N_LEGS, th))
 
     # ---- per control step -----------------------------------------------------------------
     def command(self, data: mujoco.MjData, fmap: ForbiddenMap) -> FloatArray:
-        """Actuator commands (ctrl, 8) for this control step."""
+        """Actuator commands (ctrl, 8) for this control step: advance, commit, finish."""
+        if self.advance(data, fmap):
+            self.commit(data, self.step_residual)
+        return self.finish(data)
+
+    def advance(self, data: mujoco.MjData, fmap: ForbiddenMap) -> bool:
+        """First half of a control step: integrate the CPG, detect phase events, and at a
+        period boundary ask the planner for a proposal. True if a proposal awaits
+        :meth:`commit` (the residual envs let the agent act at that point)."""
         cfg = self.cfg
         self._t += self.dt
         alpha = min(1.0, self.dt / max(cfg.velocity_time_constant, 1e-9))
         self._v += alpha * (float(data.qvel[0]) - self._v)
         self.new_period = False
+        self._events = (np.zeros(C.N_LEGS, dtype=bool), np.zeros(C.N_LEGS, dtype=bool))
+        if self.halted:
+            return False
+        self.cpg.step(self.dt, cfg.cpg_substeps)
+        self._events = self.cpg.last_events
+        if self._events[1][RF]:
+            self._propose(data, fmap)
+            return True
+        return False
+
+    def finish(self, data: mujoco.MjData) -> FloatArray:
+        """Second half of a control step: phase-event amplitudes, swing retargeting, torques."""
         if self.halted:
             return self._hold(data)
-        self.cpg.step(self.dt, cfg.cpg_substeps)
-        stance_started, swing_started = self.cpg.last_events
-        if swing_started[RF]:
-            self._plan(data, fmap)
+        stance_started, swing_started = self._events
         for i in np.nonzero(stance_started)[0]:
             self._start_stance(int(i), data)
         for i in np.nonzero(swing_started)[0]:
@@ -196,32 +238,74 @@ class ScriptedController:
         self.footholds.append(FootholdLog(leg, t, float(self.targets[leg]), float(x)))
 
     # ---- planning ---------------------------------------------------------------------------
+    def _frame_shift(self) -> FloatArray:
+        """Extension (trot stagger): shift (m) of each foot frame's origin given to the planner.
+
+        In a trot with equal eq. 6-7 amplitudes the second pair (LF, RH) lands half a period,
+        i.e. A/2 of trunk travel, after the first (RF, LH): its footholds are A/2 ahead. The
+        planner's "level" (equal progress) is read in frames where the first pair's origin is
+        A/2 behind, so level = the natural trot posture, and a posture-adjustment walk
+        restores it before a trot. World footholds are unchanged by the shift.
+        """
+        if not self.cfg.trot_stagger:
+            return np.zeros(C.N_LEGS)
+        return np.where(TROT_FIRST, -0.5 * self.cfg.planner.step_length, 0.0)
+
     def _progress(self, data: mujoco.MjData) -> FloatArray:
         """k-1_L_i: realised foothold of each foot on the ground, else its planned one."""
         feet = robot.foot_positions(data, self.ids)[:, 0]
         in_swing = self.cpg.state[:, 1] < 0.0
-        x = np.where(in_swing, self.targets, feet)
+        close = np.abs(feet - self.targets) <= self.cfg.progress_tolerance
+        x = np.where(in_swing | close, self.targets, feet)
         return x - self.origins
 
-    def _plan(self, data: mujoco.MjData, fmap: ForbiddenMap) -> None:
+    def _propose(self, data: mujoco.MjData, fmap: ForbiddenMap) -> None:
+        """Algorithm 1 for the period that starts now, from the realised footholds."""
         cfg = self.cfg
         progress = self._progress(data)
         if cfg.mode == "blind":
             plan = blind_plan(progress, self.origins, cfg.planner)
         else:
-            plan = plan_period(progress, self.origins, fmap.tracks, cfg.planner)
+            if cfg.trot_stagger and self.plan_count == 0:
+                # Gait initiation: the first trot pair (RF, LH) steps A/2, the second A, which
+                # sets up the stagger below. Trot only if those footholds are free.
+                plan = plan_period(progress, self.origins, fmap.tracks, cfg.planner)
+                if plan.gait == "trot":
+                    steps0 = np.where(TROT_FIRST, 0.5, 1.0) * cfg.planner.step_length
+                    plan = dataclasses.replace(plan, steps=steps0, hip_displacement=float(np.mean(steps0)))
+            else:
+                shift = self._frame_shift()
+                plan = plan_period(progress - shift, self.origins + shift, fmap.tracks, cfg.planner)
         self.plan = plan
+        self._proposal_progress = progress
         self.new_period = True
+
+    def commit(self, data: mujoco.MjData, residual: FloatArray | None = None) -> FloatArray:
+        """Accept the proposal plus a per-leg step residual (m); returns the steps used.
+
+        The residual is added to the planner's S_i before amplitude adjustment and is not
+        filtered: a residual that puts a foot in a forbidden zone is the agent's to learn.
+        """
+        assert self.plan is not None, "commit() without a proposal"
+        plan, progress = self.plan, self._proposal_progress
         if plan.stop:
             self.stopping = True
             steps = np.zeros(C.N_LEGS)
         else:
-            steps = np.asarray(plan.steps, dtype=np.float64) + self.step_residual
-        # Amplitudes (eqs 6-7) from the planner's steps; the heading correction only moves
-        # the swing targets, and the trunk yaws because each stance ends at the same place
-        # relative to its own foothold.
+            res = np.zeros(C.N_LEGS) if residual is None else np.asarray(residual, dtype=np.float64)
+            steps = np.asarray(plan.steps, dtype=np.float64) + res
+        self.plan_count += 1
+        cfg = self.cfg
+        # Amplitudes (eqs 6-7) from the steps; the heading correction acts on the stance
+        # sweeps only.
         self.H_plan = float(np.mean(steps))
-        self._plan_amplitudes(steps)
+        if self.cfg.trot_stagger and self.plan_count == 1 and plan.gait == "trot":
+            # Gait initiation: amplitudes (eqs 6-7) of a steady trot; only the first pair's
+            # foothold is A/2 (retargeting lands it), so the eq. 6 split stays symmetric.
+            self.H_plan = float(cfg.planner.step_length)
+            self._plan_amplitudes(np.full(C.N_LEGS, cfg.planner.step_length))
+        else:
+            self._plan_amplitudes(steps)
         if not plan.stop:
             self._steer(self._heading_correction(data))
         self.planned_footholds = self.origins + progress + steps
@@ -238,7 +322,8 @@ class ScriptedController:
         gait = "walk" if plan.gait != "trot" else "trot"
         if gait != self.cpg.gait:
             self.cpg.set_gait(gait)
-            self.cpg.set_config(cfg.walk if gait == "walk" else cfg.trot)
+            self.cpg.set_config(self.cfg.walk if gait == "walk" else self.cfg.trot)
+        return steps
 
     def _plan_amplitudes(self, steps: FloatArray) -> None:
         """Eqs 6-7 (+ the H rules and eq. 8's u) for this period, in the hip frame.
@@ -342,7 +427,20 @@ class ScriptedController:
     def _targets_at(self, state: FloatArray) -> FloatArray:
         cfg = self.cfg
         scale = 1.0 if cfg.start_ramp <= 0 else min(1.0, self._t / cfg.start_ramp)
-        return joint_targets(normalised(state), self.amps, cfg.amplitude, cfg.joints, scale)
+        return joint_targets(
+            normalised(state), self._used_amplitudes(), cfg.amplitude, cfg.joints, scale
+        )
+
+    def _used_amplitudes(self) -> Amplitudes:
+        """The amplitudes plus the residual of ``FrogCrossAmplitude-v0`` (floored at 0)."""
+        res = self.amplitude_residual
+        if not res.any():
+            self.amplitude_floored = False
+            return self.amps
+        tp = self.amps.theta_plus + res[:, 0]
+        tm = self.amps.theta_minus + res[:, 1]
+        self.amplitude_floored = bool(np.any(tp < 0) or np.any(tm < 0))
+        return Amplitudes(np.maximum(tp, 0.0), np.maximum(tm, 0.0), self.amps.u, self.amps.clipped)
 
     def _torques(self, data: mujoco.MjData) -> FloatArray:
         q_des = self._targets_at(self.cpg.state)

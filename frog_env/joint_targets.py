@@ -30,17 +30,29 @@ class JointTargetConfig:
     """Knee flexion in stance and at rest."""
     knee_lift: float = 0.8
     """Extra knee flexion at mid-swing (y_i = -1): about 0.12 m of foot clearance."""
-    stance_profile: Literal["linear", "cosine"] = "linear"
+    stance_profile: Literal["linear", "cosine", "affine"] = "affine"
     """How x_i drives the hip in stance. "cosine": x_i itself (the paper), so the hip sweeps
     fastest at mid-stance and stops at both ends; "linear": ``(2/pi) asin(x_i)``, the same
     end points at a constant sweep speed, so overlapping stance legs agree on one trunk
-    velocity (extension, see docs/paper-mapping.md). The swing always follows x_i."""
+    velocity (extension, see docs/paper-mapping.md); "affine": linear in time from the landing
+    angle (+theta+, or -asin(u/L) after eq. 8) straight to -theta-, so the hip sweeps at one
+    constant speed over the whole stance even when theta+ != theta- (eq. 5's switch would give
+    two speeds, one per half; extension). The swing always follows x_i."""
+
+    level_hips: bool = True
+    """Extension: lengthen the leg (less knee flexion) as it swings away from the vertical so
+    the hip height is the same at every leg angle, ``2 l cos(knee/2) cos(leg) = const``. The
+    paper neglects the AEP/PEP height difference, but with stiff position-controlled legs
+    a few mm decide which feet carry the trunk: uncompensated, the trunk rocks onto the
+    legs nearest the vertical."""
+    min_knee: float = 0.05
+    """Smallest knee flexion (rad) the levelling may command (a straight knee is singular)."""
 
     def __post_init__(self) -> None:
-        if self.stance_profile not in ("linear", "cosine"):
+        if self.stance_profile not in ("linear", "cosine", "affine"):
             raise ValueError(
                 f"JointTargetConfig.stance_profile={self.stance_profile!r} must be "
-                "'linear' or 'cosine'"
+                "'linear', 'cosine' or 'affine'"
             )
         for name in ("knee_stance", "knee_lift"):
             value = getattr(self, name)
@@ -79,11 +91,32 @@ def joint_targets(
     cfg: JointTargetConfig,
     scale: float = 1.0,
 ) -> FloatArray:
-    """The 8 joint targets (rad) for CPG state (4, 2); ``scale`` in [0, 1] fades the gait in."""
+    """The 8 joint targets (rad) for CPG state (4, 2); ``scale`` in [0, 1] fades the knee lift in.
+
+    Only the knee lift is scaled: the hip amplitudes start at 0 (``Amplitudes.zeros``), so
+    the leg angle starts continuous anyway, and scaling it made the first steps land up to
+    0.15 m short of their footholds.
+    """
     s = np.asarray(state, dtype=np.float64)
-    leg = scale * hip_signal(shaped_hip_input(s[:, 0], s[:, 1], cfg), amps, amp_cfg)
-    knee = cfg.knee_stance + scale * (knee_angle(s[:, 1], cfg) - cfg.knee_stance)
+    leg = hip_signal(shaped_hip_input(s[:, 0], s[:, 1], cfg), amps, amp_cfg)
+    if cfg.stance_profile == "affine":
+        xl = (2.0 / np.pi) * np.arcsin(np.clip(s[:, 0], -1.0, 1.0))
+        start = np.where(
+            amps.u > 0.0,
+            -np.arcsin(np.clip(amps.u / amp_cfg.leg_length, 0.0, 1.0)),
+            amps.theta_plus,
+        )
+        affine = start * 0.5 * (1.0 + xl) - amps.theta_minus * 0.5 * (1.0 - xl)
+        leg = np.where(s[:, 1] >= 0.0, affine, leg)
+    base = level_knee(leg, cfg) if cfg.level_hips else cfg.knee_stance
+    knee = base + scale * (knee_angle(s[:, 1], cfg) - cfg.knee_stance)
     return joints_from_leg(leg, knee)
+
+
+def level_knee(leg_angle: ArrayLike, cfg: JointTargetConfig) -> FloatArray:
+    """Knee flexion (rad) that keeps the hip height of the stance knee at this leg angle."""
+    c = np.cos(0.5 * cfg.knee_stance) / np.cos(np.asarray(leg_angle, dtype=np.float64))
+    return np.maximum(2.0 * np.arccos(np.clip(c, -1.0, 1.0)), cfg.min_knee)
 
 
 def leg_angles(q: ArrayLike) -> FloatArray:

@@ -53,6 +53,10 @@ class PlannerConfig:
     margin: float = 0.05
     """Safety margin (m) added on both sides of every forbidden interval (foot radius 0.03 m
     plus placement error)."""
+    level_tolerance: float = 0.03
+    """Lags N_i below this (m) count as 0 (feet level). Interpretation: realised footholds
+    are never exactly level, and a posture-adjustment walk for a lag smaller than the
+    placement error only makes the lag random-walk; 0.03 m is about the p95 foothold error."""
 
     def __post_init__(self) -> None:
         for name in ("step_length", "max_step", "leg_length", "max_hip_amplitude"):
@@ -138,14 +142,15 @@ def _as_legs(values: ArrayLike, name: str) -> FloatArray:
     return arr
 
 
-def lags(progress_prev: ArrayLike) -> FloatArray:
+def lags(progress_prev: ArrayLike, tolerance: float = LEVEL_TOLERANCE) -> FloatArray:
     """k_N_i = k-1_R - k-1_L_i with k-1_R = max_i k-1_L_i (m), Algorithm 1, lines 13 and 32.
 
-    Lags below ``LEVEL_TOLERANCE`` are set to exactly 0 (feet level).
+    Lags below ``tolerance`` (``PlannerConfig.level_tolerance`` in :func:`plan_period`) are
+    set to exactly 0 (feet level).
     """
     progress = np.asarray(progress_prev, dtype=np.float64)
     lag = float(np.max(progress)) - progress
-    return np.where(lag < LEVEL_TOLERANCE, 0.0, lag)
+    return np.where(lag < max(tolerance, LEVEL_TOLERANCE), 0.0, lag)
 
 
 def foot_frame_forbidden(
@@ -221,6 +226,12 @@ def _walk_step(
         ideal = progress + cfg.step_length + lag
     o1, o2 = edge_steps(blocked, progress, ideal)
     lo, hi = blocked[intervals.covering(blocked, ideal)]
+    if min(o1, o2) > cfg.max_step:
+        # Interpretation: the whole forbidden interval lies beyond reach; the ideal foothold
+        # A + N_i only fell inside it because of a large lag N_i (e.g. after a hind leg
+        # strided). Every step up to A_max is free, so step A_max towards it instead of the
+        # stop of line 30 (kept for a foot at the near edge of an interval longer than A_max).
+        return cfg.max_step, None
     return stride_step(o1, o2, cfg), (float(lo), float(hi))
 
 
@@ -271,7 +282,7 @@ def plan_period(
     progress = _as_legs(progress_prev, "progress_prev")
     origin = _as_legs(origins, "origins")
     blocked = foot_frame_forbidden(forbidden, origin, cfg.margin)
-    lag = lags(progress)
+    lag = lags(progress, cfg.level_tolerance)
     order = [LEG_INDEX[leg] for leg in PAPER_SEQUENCE]
     lag_sq = np.zeros(N_LEGS)
     for i in order:  # lines 5-14
