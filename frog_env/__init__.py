@@ -18,8 +18,19 @@ __version__ = "0.1.0"
 MAX_EPISODE_STEPS = 3000
 """TimeLimit of the control-rate ids: 3000 steps of 0.02 s = 60 s."""
 
+MAX_PERIODS = 150
+"""TimeLimit of FrogCrossFoothold-v0, in gait periods (env steps)."""
+
 _IDS = {
     "frog_env/FrogCross-v0": ("frog_env.envs.frog_cross_v0:FrogCrossEnv", MAX_EPISODE_STEPS),
+    "frog_env/FrogCrossFoothold-v0": (
+        "frog_env.envs.residual_v0:FrogCrossFootholdEnv",
+        MAX_PERIODS,
+    ),
+    "frog_env/FrogCrossAmplitude-v0": (
+        "frog_env.envs.residual_v0:FrogCrossAmplitudeEnv",
+        MAX_EPISODE_STEPS,
+    ),
 }
 
 

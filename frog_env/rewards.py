@@ -1,8 +1,20 @@
-"""Reward terms and episode-end tests, pure functions of the measured quantities."""
+"""Reward terms and episode-end tests, pure functions of the measured quantities.
+
+Every term is rounded to a multiple of ``2**-QUANTUM_BITS`` (about 1e-9) and limited to
+``+-MAX_TERM``, so the sum of the four terms is exact in floating point, whatever the
+order: ``reward == sum(info[k] for k in reward keys)`` holds bit for bit in any order.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+QUANTUM_BITS = 30
+"""Terms are multiples of 2**-30 (9.3e-10)."""
+MAX_TERM = 1.0e6
+"""|term| limit; four terms of at most 1e6 on a 2**-30 grid need < 53 bits, so sums are
+exact."""
+_SCALE = float(2**QUANTUM_BITS)
 
 
 @dataclass(frozen=True)
@@ -33,17 +45,33 @@ def reward_terms(
     new_violations: int,
     fell: bool,
 ) -> dict[str, float]:
-    """Named reward terms; the step reward is their sum (``info['reward_*']``)."""
+    """Named reward terms; the step reward is their sum (``info['reward_*']``).
+
+    ``dx`` (m) forward trunk displacement over the step of ``dt`` (s), ``energy`` (J)
+    positive actuator work; each term is :func:`quantise`d.
+    """
     return {
-        "reward_forward": weights.forward * dx / dt,
-        "reward_energy": -weights.energy * energy,
-        "reward_violation": -weights.violation * float(new_violations),
-        "reward_fall": -weights.fall if fell else 0.0,
+        "reward_forward": quantise(weights.forward * dx / dt),
+        "reward_energy": quantise(-weights.energy * energy),
+        "reward_violation": quantise(-weights.violation * float(new_violations)),
+        "reward_fall": quantise(-weights.fall if fell else 0.0),
     }
 
 
+def quantise(value: float) -> float:
+    """``value`` limited to ``+-MAX_TERM`` and rounded to a multiple of 2**-QUANTUM_BITS
+    (NaN becomes 0)."""
+    if value != value:
+        return 0.0
+    if value > MAX_TERM:
+        value = MAX_TERM
+    elif value < -MAX_TERM:
+        value = -MAX_TERM
+    return round(value * _SCALE) / _SCALE
+
+
 def total(terms: dict[str, float]) -> float:
-    """Sum of the terms in a fixed order, so the identity holds bit for bit."""
+    """Sum of the terms (exact in any order for :func:`reward_terms`; sorted key order)."""
     out = 0.0
     for key in sorted(terms):
         out += terms[key]

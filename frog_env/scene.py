@@ -35,12 +35,17 @@ MARK_RGBA = (0.85, 0.1, 0.1, 1.0)
 
 
 def resolve_xml(xml_file: str | os.PathLike[str]) -> Path:
-    """A bare file name is looked up in ``frog_env/assets``; a path is used as given."""
+    """A bare file name is looked up in ``frog_env/assets``; a path is used as given.
+
+    Raises ValueError naming the file when it does not exist.
+    """
+    if not isinstance(xml_file, str | os.PathLike):
+        raise ValueError(f"xml_file={xml_file!r} must be a file name or path")
     path = Path(xml_file)
     if not path.is_absolute() and path.parent == Path(".") and not path.exists():
         path = ASSETS_DIR / path
     if not path.is_file():
-        raise FileNotFoundError(f"xml_file {str(xml_file)!r} not found (looked at {path})")
+        raise ValueError(f"xml_file={str(xml_file)!r} not found (looked at {path})")
     return path
 
 

@@ -3,12 +3,29 @@
 This is the physics stage shared by every frog_env id. It knows nothing about rewards or
 policies: envs call :meth:`FrogSim.step` with actuator commands and read the state through
 :mod:`frog_env.robot`.
+
+Contacts and touchdowns (read at the control rate, once per :meth:`FrogSim.step`):
+
+* a foot is *on the ground* when its touch sensor reads more than ``CONTACT_THRESHOLD``;
+* a *liftoff* is the step its contact is lost; the foot position then is remembered;
+* a *touchdown* is the step its contact comes back **at least** ``RETOUCH_DISTANCE`` away
+  (3-D) from where it lifted off. A foot that bounces on landing, or rocks up a few
+  millimetres while the trunk sways, re-touches where it was and makes no new touchdown,
+  so each step of a gait is one touchdown (and one possible violation). A foot that falls
+  into a ditch lands on the pit floor, far below, and does make one.
+
+Divergence: MuJoCo's automatic reset on bad ``qpos``/``qvel``/``qacc`` is disabled
+(``mjDSBL_AUTORESET``), so a diverged simulation is never put back to the model's initial
+state behind the caller's back; :meth:`FrogSim.step` reports it in ``StepResult.diverged``
+(a MuJoCo bad-state warning during the step, or a non-finite state) and the env ends the
+episode.
 """
 
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -23,6 +40,30 @@ FloatArray = NDArray[np.float64]
 
 CONTACT_THRESHOLD = 5.0
 """Touch sensor force (N) above which a foot counts as on the ground."""
+SETTLE_TIME = 1.0
+"""s the robot stands under the PD hold inside :meth:`FrogSim.reset` before an episode."""
+RETOUCH_DISTANCE = 0.01
+"""A foot that regains contact closer than this (m) to where it lost it makes no touchdown."""
+
+
+def as_index(idx: NDArray[np.int64]) -> slice | NDArray[np.int64]:
+    """A slice for a run of consecutive indices (a view, no copy), else the index array."""
+    idx = np.asarray(idx, dtype=np.int64)
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
+
+
+_BAD_STATE_WARNINGS = as_index(
+    np.array(
+        [
+            int(mujoco.mjtWarning.mjWARN_BADQPOS),
+            int(mujoco.mjtWarning.mjWARN_BADQVEL),
+            int(mujoco.mjtWarning.mjWARN_BADQACC),
+        ]
+    )
+)
+"""MuJoCo warnings that mean the state is no longer usable (NaN, inf or above 1e10)."""
 
 
 @dataclass(frozen=True)
@@ -39,19 +80,30 @@ class Touchdown:
         return {"leg": self.leg, "x": self.x, "y": self.y, "t": self.t, "in_zone": self.in_zone}
 
 
-@dataclass(frozen=True)
-class StepResult:
+_NO_TOUCHDOWNS: tuple[Touchdown, ...] = ()
+_NO_LIFTOFFS = np.zeros(C.N_LEGS, dtype=bool)
+_NO_LIFTOFFS.setflags(write=False)
+
+
+class StepResult(NamedTuple):
     """What happened during one control step."""
 
     touchdowns: tuple[Touchdown, ...]
     liftoffs: NDArray[np.bool_]
+    """Feet whose contact was lost in this step (LEGS order)."""
     diverged: bool
     energy: float
-    """Positive mechanical work of the actuators (J), summed over the control step."""
+    """Positive mechanical work of the actuators (J), summed over the control step (0 when
+    the step diverged)."""
 
 
 def points_in_rectangles(xy: FloatArray, rects: FloatArray) -> NDArray[np.bool_]:
-    """For points (n, 2) and rectangles (m, 4) as (x_min, x_max, y_min, y_max): inside any."""
+    """For points (n, 2) and rectangles (m, 4) as (x_min, x_max, y_min, y_max): inside any.
+
+    Edges count as inside.
+    """
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    rects = np.asarray(rects, dtype=np.float64).reshape(-1, 4)
     if len(rects) == 0:
         return np.zeros(len(xy), dtype=bool)
     x, y = xy[:, 0:1], xy[:, 1:2]
@@ -60,11 +112,19 @@ def points_in_rectangles(xy: FloatArray, rects: FloatArray) -> NDArray[np.bool_]
 
 
 class FrogSim:
-    """Model and data of FROG on one layout, rebuilt when the layout changes."""
+    """Model and data of FROG on one layout, rebuilt when the layout changes.
+
+    The arrays read at every step are bound once per model as views into ``data``
+    (:meth:`_bind`), so a step allocates little; pickling drops and rebuilds them.
+    """
 
     def __init__(self, xml_file: str | os.PathLike[str] = DEFAULT_XML, frame_skip: int = 10):
-        if not isinstance(frame_skip, int | np.integer) or frame_skip < 1:
-            raise ValueError(f"frame_skip must be an integer >= 1, got {frame_skip!r}")
+        if (
+            isinstance(frame_skip, bool)
+            or not isinstance(frame_skip, int | np.integer)
+            or frame_skip < 1
+        ):
+            raise ValueError(f"frame_skip={frame_skip!r} must be an integer >= 1")
         self.xml_file = xml_file
         self.frame_skip = int(frame_skip)
         self.layout: Layout | None = None
@@ -72,28 +132,75 @@ class FrogSim:
         self.data: mujoco.MjData
         self.ids: robot.RobotIds
         self._rects = np.zeros((0, 4))
-        self._contact = np.zeros(C.N_LEGS, dtype=bool)
+        self._contact = [False] * C.N_LEGS
+        self._liftoff_pos = np.zeros((C.N_LEGS, 3))
+        self._views: dict[str, np.ndarray] = {}
 
+    # ---- model and views ------------------------------------------------------------------
     @property
     def dt(self) -> float:
         """Control period (s): physics timestep x frame_skip."""
-        return float(self.model.opt.timestep) * self.frame_skip
+        return float(self._opt.timestep) * self.frame_skip
 
     def load(self, layout: Layout) -> bool:
         """Use ``layout``; returns True if the model was rebuilt."""
         if layout == self.layout:
             return False
         self.model = build_model(layout, self.xml_file)
+        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
         self.data = mujoco.MjData(self.model)
         self.ids = robot.RobotIds.from_model(self.model)
         self.layout = layout
         self._rects = np.array(
             [[o.x_min, o.x_max, o.y_min, o.y_max] for o in layout.obstacles], dtype=np.float64
         ).reshape(-1, 4)
+        self._bind()
         return True
 
-    def reset(self, rng: np.random.Generator, noise_scale: float = 0.0) -> None:
-        """Nominal standing pose with feet on the ground, plus uniform joint noise."""
+    @property
+    def views(self) -> dict[str, np.ndarray]:
+        """Arrays bound into ``data`` once per model: ``qpos``, ``qvel``, ``ctrl`` (the
+        actuators), ``force`` (actuator forces), ``jvel`` (joint velocities), ``touch``
+        (foot touch sensors), ``warnings`` (MuJoCo warning counters). Read-only use."""
+        return self._views
+
+    def _bind(self) -> None:
+        d, ids = self.data, self.ids
+        self._views = {
+            "qpos": d.qpos,
+            "qvel": d.qvel,
+            "ctrl": d.ctrl[as_index(ids.actuators)],
+            "force": d.actuator_force[as_index(ids.actuators)],
+            "jvel": d.qvel[as_index(ids.joint_dof)],
+            "touch": d.sensordata[as_index(ids.touch_adr)],
+            "warnings": d.warning.number[_BAD_STATE_WARNINGS],
+        }
+        self._opt = self.model.opt
+        self._feet_index = ids.foot_sites
+
+    def __getstate__(self) -> dict[str, object]:
+        state = self.__dict__.copy()
+        state["_views"] = {}
+        state.pop("_opt", None)
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        if self.layout is not None:
+            self._bind()
+
+    # ---- episode --------------------------------------------------------------------------
+    def reset(
+        self, rng: np.random.Generator, noise_scale: float = 0.0, settle: float = SETTLE_TIME
+    ) -> None:
+        """Nominal standing pose plus uniform joint noise (rad), loaded and at rest.
+
+        The joints are set to ``nominal + noise``, the lowest foot is put on the ground, and
+        the robot stands for ``settle`` s under the PD hold of that pose, so that it starts
+        in its loaded equilibrium (the servos' static deflection under the 55 kg) instead
+        of sagging and shifting by about 1 cm in its first 0.5 s. The settled robot is then
+        moved back to x = y = 0, its velocities are zeroed and the time restarts at 0.
+        """
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         d.qpos[2] = C.NOMINAL_HIP_HEIGHT
@@ -106,36 +213,61 @@ class FrogSim:
         # Put the lowest foot exactly on the ground so the start does not drop or sink.
         d.qpos[2] -= float(np.min(robot.foot_positions(d, self.ids)[:, 2])) - C.FOOT_RADIUS
         mujoco.mj_forward(m, d)
-        self._contact = robot.foot_forces(d, self.ids) > CONTACT_THRESHOLD
-        self._contact[:] = True
+        n = round(settle / float(m.opt.timestep))
+        if n > 0:
+            mujoco.mj_step(m, d, nstep=n)
+            d.qpos[0:2] = 0.0
+            d.qvel[:] = 0.0
+            d.time = 0.0
+            mujoco.mj_forward(m, d)
+        self.settle_contacts()
+
+    def settle_contacts(self) -> None:
+        """Take the current state as the start of the bookkeeping: every foot counts as on
+        the ground (no touchdown at the start) and lifts off from where it is now."""
+        self._contact = [True] * C.N_LEGS
+        self._liftoff_pos[:] = robot.foot_positions(self.data, self.ids)
 
     def contacts(self) -> NDArray[np.bool_]:
         """Which feet are on the ground (touch force above ``CONTACT_THRESHOLD``)."""
         return robot.foot_forces(self.data, self.ids) > CONTACT_THRESHOLD
 
     def step(self, ctrl: FloatArray) -> StepResult:
-        """Apply actuator commands for one control step (``frame_skip`` physics steps)."""
-        m, d = self.model, self.data
-        warn = mujoco.mjtWarning
-        bad_before = int(d.warning[warn.mjWARN_BADQACC].number)
-        d.ctrl[self.ids.actuators] = ctrl
-        mujoco.mj_step(m, d, nstep=self.frame_skip)
-        diverged = int(d.warning[warn.mjWARN_BADQACC].number) > bad_before or not (
-            np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()
-        )
-        power = robot.joint_torques(d, self.ids) * robot.joint_velocities(d, self.ids)
-        energy = float(np.clip(power, 0.0, None).sum()) * self.dt
-        contact = self.contacts()
-        landed = contact & ~self._contact
-        lifted = ~contact & self._contact
-        self._contact = contact
-        touchdowns: tuple[Touchdown, ...] = ()
-        if landed.any():
-            feet = robot.foot_positions(d, self.ids)
-            legs = np.nonzero(landed)[0]
-            inside = points_in_rectangles(feet[legs, :2], self._rects)
-            touchdowns = tuple(
-                Touchdown(C.LEGS[i], float(feet[i, 0]), float(feet[i, 1]), float(d.time), bool(z))
-                for i, z in zip(legs, inside, strict=False)
-            )
-        return StepResult(touchdowns, lifted, diverged, energy)
+        """Apply actuator commands for one control step (``frame_skip`` physics steps).
+
+        Divergence is read from MuJoCo's bad-state warnings, which ``mj_step`` raises at
+        every substep for a NaN/inf/huge ``qpos`` or ``qvel`` (before integrating) or
+        ``qacc``; a step that raises none integrates a checked, bounded ``qacc`` into a
+        checked ``qvel``, so its result is finite.
+        """
+        v = self._views
+        warnings = v["warnings"]
+        bad_before = warnings.tolist()
+        v["ctrl"][:] = ctrl
+        d = self.data
+        mujoco.mj_step(self.model, d, nstep=self.frame_skip)
+        if warnings.tolist() != bad_before:
+            self._contact = [False] * C.N_LEGS
+            return StepResult(_NO_TOUCHDOWNS, np.zeros(C.N_LEGS, dtype=bool), True, 0.0)
+        power = (v["force"] * v["jvel"]).tolist()
+        energy = sum(p for p in power if p > 0.0) * (self._opt.timestep * self.frame_skip)
+        contact = [f > CONTACT_THRESHOLD for f in v["touch"].tolist()]
+        if contact == self._contact:
+            return StepResult(_NO_TOUCHDOWNS, _NO_LIFTOFFS, False, energy)
+        before, self._contact = self._contact, contact
+        lifted = np.array([b and not c for b, c in zip(before, contact, strict=True)])
+        landed = [c and not b for b, c in zip(before, contact, strict=True)]
+        feet = d.site_xpos[self._feet_index]
+        self._liftoff_pos[lifted] = feet[lifted]
+        touchdowns = _NO_TOUCHDOWNS
+        if any(landed):
+            far = np.linalg.norm(feet - self._liftoff_pos, axis=1) >= RETOUCH_DISTANCE
+            legs = np.nonzero(np.array(landed) & far)[0]
+            if len(legs):
+                inside = points_in_rectangles(feet[legs, :2], self._rects)
+                t = float(d.time)
+                touchdowns = tuple(
+                    Touchdown(C.LEGS[i], float(feet[i, 0]), float(feet[i, 1]), t, bool(z))
+                    for i, z in zip(legs, inside, strict=True)
+                )
+        return StepResult(touchdowns, lifted, False, energy)

@@ -15,7 +15,10 @@
   <default>
     <default class="frog">
       <geom contype="0" conaffinity="0" rgba="0.75 0.75 0.78 1"/>
-      <joint damping="1.0" armature="0.06" frictionloss="0.3"/>
+      <!-- armature 0.15 kg m^2: reflected rotor inertia of a geared DC motor (e.g. 1.5e-5 kg m^2
+           at 100:1); no frictionloss (dry joint friction): its 8 constraint rows cost 9% of
+           mj_step for a torque under 0.3% of the limit. See docs/physics.md. -->
+      <joint damping="1.0" armature="0.15"/>
       <default class="hip">
         <joint axis="0 -1 0" range="-1.0 1.5"/>
       </default>

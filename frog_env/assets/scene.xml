@@ -5,7 +5,9 @@
 -->
 <mujoco model="frog_scene">
   <include file="frog.xml"/>
-  <option timestep="0.002" integrator="implicitfast"/>
+  <!-- timestep and integrator: the convergence check of benchmarks/timestep.py (docs/physics.md).
+       The env holds each action for frame_skip = 8 steps, dt = 0.02 s. -->
+  <option timestep="0.0025" integrator="Euler"/>
   <size memory="8M"/>
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>

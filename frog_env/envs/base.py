@@ -1,32 +1,39 @@
 """Shared machinery of the frog_env ids: layouts, physics, perception, reward, episode end.
 
 Subclasses define the action space and how an action becomes actuator commands; they call
-:meth:`FrogBaseEnv._advance` once per control step and :meth:`FrogBaseEnv._finish` once per
-env step.
+:meth:`FrogBaseEnv._advance` once per control step (it returns True when the episode must
+end) and :meth:`FrogBaseEnv._finish` once per env step.
+
+The per-step path is kept lean (see ``benchmarks/step_rate.py``): the state is read through
+the sim's bound views, the observation is filled into preallocated buffers, and the map
+window is computed by a :class:`frog_env.observation.MapSampler`.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
 from frog_env import constants as C
-from frog_env import observation, rewards, robot
+from frog_env import observation, rewards
 from frog_env.perception import ForbiddenMap, Perception, PerceptionConfig
 from frog_env.scene import DEFAULT_XML
-from frog_env.sim import FrogSim, Touchdown
+from frog_env.sim import CONTACT_THRESHOLD, FrogSim, Touchdown, as_index
 from frog_env.terrain import Layout, TerrainConfig, generate_layout, load_layout
 
 DEFAULT_CAMERA = {"distance": 4.0, "elevation": -25.0, "azimuth": 120.0, "lookat": [0.0, 0.0, 0.5]}
 RESET_OPTIONS = ("layout",)
+REWARD_KEYS = ("reward_forward", "reward_energy", "reward_violation", "reward_fall")
+_ZERO_TERMS = dict.fromkeys(REWARD_KEYS, 0.0)
 
 
 def _as_config(value: Any, cls: type, name: str) -> Any:
@@ -39,30 +46,72 @@ def _as_config(value: Any, cls: type, name: str) -> Any:
             return cls(**value)
         except TypeError as err:
             raise ValueError(f"{name}: {err}") from None
+        except ValueError as err:
+            raise ValueError(f"{name}: {err}") from None
     raise ValueError(f"{name} must be a {cls.__name__} or a dict, got {value!r}")
 
 
-@dataclass
+def _finite(name: str, value: Any, lo: float | None = None, strict: bool = True) -> float:
+    """``value`` as a float; ValueError naming it unless finite and above ``lo``."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ValueError(f"{name}={value!r} must be a number")
+    out = float(value)
+    if not math.isfinite(out):
+        raise ValueError(f"{name}={value!r} must be finite")
+    if lo is not None and (out <= lo if strict else out < lo):
+        raise ValueError(f"{name}={value!r} must be {'>' if strict else '>='} {lo}")
+    return out
+
+
+def _positive_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise ValueError(f"{name}={value!r} must be an integer >= 1")
+    return int(value)
+
+
 class _StepAccumulator:
     """What the control steps of one env step add up to."""
 
-    x_start: float = 0.0
-    control_steps: int = 0
-    energy: float = 0.0
-    new_violations: int = 0
-    touchdowns: list[Touchdown] = field(default_factory=list)
-    diverged: bool = False
+    __slots__ = (
+        "control_steps",
+        "diverged",
+        "energy",
+        "fell",
+        "goal",
+        "new_violations",
+        "touchdowns",
+        "x_start",
+    )
+
+    def __init__(self, x_start: float = 0.0):
+        self.touchdowns: list[Touchdown] = []
+        self.restart(x_start)
+
+    def restart(self, x_start: float) -> None:
+        """Start the next env step at trunk x ``x_start`` (m)."""
+        self.x_start = x_start
+        self.control_steps = 0
+        self.energy = 0.0
+        self.new_violations = 0
+        if self.touchdowns:
+            self.touchdowns = []
+        self.diverged = False
+        self.fell = False
+        self.goal = False
 
 
 class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """Base class; see :class:`frog_env.envs.frog_cross_v0.FrogCrossEnv` for the documentation."""
 
-    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 50}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["human", "rgb_array", "depth_array"],
+        "render_fps": 50,
+    }
 
     def __init__(
         self,
         xml_file: str | os.PathLike[str] = DEFAULT_XML,
-        frame_skip: int = 10,
+        frame_skip: int = 8,
         terrain: TerrainConfig | Mapping[str, Any] | None = None,
         perception: PerceptionConfig | Mapping[str, Any] | None = None,
         forward_reward_weight: float = 1.0,
@@ -80,38 +129,41 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         height: int = 480,
         camera_name: str | None = None,
     ):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode={render_mode!r} is not one of {self.metadata['render_modes']}"
-            )
-        for name, value, lo in (
-            ("min_trunk_height", min_trunk_height, 0.0),
-            ("max_tilt", max_tilt, 0.0),
-            ("map_length", map_length, 0.0),
-            ("reset_noise_scale", reset_noise_scale, -1e-300),
-        ):
-            if not np.isfinite(value) or value <= lo:
-                raise ValueError(f"{name}={value!r} must be a finite number > {max(lo, 0.0)}")
-        if not isinstance(map_samples, int | np.integer) or map_samples < 1:
-            raise ValueError(f"map_samples={map_samples!r} must be an integer >= 1")
+        modes = self.metadata["render_modes"]
+        if render_mode is not None and render_mode not in modes:
+            raise ValueError(f"render_mode={render_mode!r} is not one of {modes} or None")
+        frame_skip = _positive_int("frame_skip", frame_skip)
+        self.map_samples = _positive_int("map_samples", map_samples)
+        self.width = _positive_int("width", width)
+        self.height = _positive_int("height", height)
+        self.min_trunk_height = _finite("min_trunk_height", min_trunk_height, 0.0)
+        self.max_tilt = _finite("max_tilt", max_tilt, 0.0)
+        if self.max_tilt > math.pi:
+            raise ValueError(f"max_tilt={max_tilt!r} must be <= pi")
+        self.map_length = _finite("map_length", map_length, 0.0)
+        self.reset_noise_scale = _finite("reset_noise_scale", reset_noise_scale, 0.0, False)
+        if not isinstance(terminate_on_violation, bool | np.bool_):
+            raise ValueError(f"terminate_on_violation={terminate_on_violation!r} must be a bool")
+        self.terminate_on_violation = bool(terminate_on_violation)
+        self.weights = rewards.RewardWeights(
+            _finite("forward_reward_weight", forward_reward_weight),
+            _finite("energy_cost_weight", energy_cost_weight),
+            _finite("violation_penalty", violation_penalty),
+            _finite("fall_penalty", fall_penalty),
+        )
         self.terrain_config: TerrainConfig = _as_config(terrain, TerrainConfig, "terrain")
         self.perception_config: PerceptionConfig = _as_config(
             perception, PerceptionConfig, "perception"
         )
-        self.weights = rewards.RewardWeights(
-            forward_reward_weight, energy_cost_weight, violation_penalty, fall_penalty
-        )
-        self.terminate_on_violation = bool(terminate_on_violation)
-        self.min_trunk_height = float(min_trunk_height)
-        self.max_tilt = float(max_tilt)
-        self.map_length = float(map_length)
-        self.map_samples = int(map_samples)
-        self.reset_noise_scale = float(reset_noise_scale)
         self.render_mode = render_mode
-        self.width, self.height, self.camera_name = int(width), int(height), camera_name
+        self._camera = self.perception_config.model != "perfect"
 
         self.sim = FrogSim(xml_file, frame_skip)
         self.sim.load(generate_layout(self.terrain_config, np.random.default_rng(0)))
+        cam = C.TRACK_CAMERA if camera_name is None else camera_name
+        if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, str(cam)) < 0:
+            raise ValueError(f"camera_name={camera_name!r}: the model has no such camera")
+        self.camera_name = cam
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.sim.dt)}
         self.frame_skip = self.sim.frame_skip
         self.observation_structure = observation.observation_structure(self.map_samples)
@@ -121,12 +173,17 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._violations = 0
         self._acc = _StepAccumulator()
         self._init_kwargs: dict[str, Any] = {}
+        self._goal_x = self.layout.goal_x
+        self._dt = self.sim.dt
+        self._bind_observation()
+        self._last_obs = np.zeros(self.observation_space.shape, dtype=np.float32)
+        self._last_kin = (0.0, 0.0, 0.0, 0.0)
 
     # ---- spaces ---------------------------------------------------------------------------
     def _make_observation_space(self) -> spaces.Box:
         lo, hi = [], []
         for name, size in self.observation_structure.items():
-            if name in ("trunk_quat",):
+            if name == "trunk_quat":
                 lo += [-1.0] * size
                 hi += [1.0] * size
             elif name in ("foot_contact", "map_left", "map_right"):
@@ -137,6 +194,13 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                 hi += [np.inf] * size
         return spaces.Box(np.array(lo, np.float32), np.array(hi, np.float32), dtype=np.float32)
 
+    def _bind_observation(self) -> None:
+        ids = self.sim.ids
+        self._obs_builder = observation.ObservationBuilder(
+            self.map_samples, as_index(ids.joint_qpos), as_index(ids.joint_dof)
+        )
+        self._sampler: observation.MapSampler | None = None
+
     # ---- properties -----------------------------------------------------------------------
     @property
     def dt(self) -> float:
@@ -144,11 +208,11 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         return self.sim.dt
 
     @property
-    def model(self) -> Any:
+    def model(self) -> mujoco.MjModel:
         return self.sim.model
 
     @property
-    def data(self) -> Any:
+    def data(self) -> mujoco.MjData:
         return self.sim.data
 
     @property
@@ -158,6 +222,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     @property
     def violations(self) -> int:
+        """Touchdowns inside a forbidden zone so far in this episode."""
         return self._violations
 
     def forbidden_map(self) -> ForbiddenMap:
@@ -167,6 +232,8 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     # ---- reset ----------------------------------------------------------------------------
     def _choose_layout(self, options: Mapping[str, Any] | None) -> Layout:
+        if options is not None and not isinstance(options, Mapping):
+            raise ValueError(f"reset options must be a dict, got {options!r}")
         options = dict(options or {})
         unknown = sorted(set(options) - set(RESET_OPTIONS))
         if unknown:
@@ -174,9 +241,9 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         src = options.get("layout")
         if src is None:
             return generate_layout(self.terrain_config, self.np_random)
-        if isinstance(src, Layout):
-            return src
-        if isinstance(src, str | os.PathLike | Path | Mapping):
+        if isinstance(src, str | os.PathLike) and not Path(src).is_file():
+            raise ValueError(f"options['layout']: layout file {str(src)!r} not found")
+        if isinstance(src, Layout | str | os.PathLike | Mapping):
             return load_layout(src)
         raise ValueError(f"options['layout'] must be a path, a dict or a Layout, got {src!r}")
 
@@ -185,18 +252,25 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         super().reset(seed=seed)
         layout = self._choose_layout(options)
-        if self.sim.load(layout) and self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        if self.sim.load(layout):
+            self._bind_observation()
+            if self._renderer is not None:
+                self._renderer.close()
+                self._renderer = None
         self.sim.reset(self.np_random, self.reset_noise_scale)
+        qpos = self.data.qpos
         self.perception = Perception(layout, self.perception_config, self.np_random)
-        self.perception.update(float(self.data.qpos[0]), float(self.data.qpos[1]))
+        self.perception.update(float(qpos[0]), float(qpos[1]))
         self._violations = 0
-        self._acc = _StepAccumulator(x_start=float(self.data.qpos[0]))
+        self._goal_x = layout.goal_x
+        self._dt = self.sim.dt
+        self._acc = _StepAccumulator(x_start=float(qpos[0]))
         self._on_reset()
+        obs = self._get_obs()
+        info = self._info(None)
         if self.render_mode == "human":
             self.render()
-        return self._get_obs(), self._info(terms=None, fell=False, goal=False)
+        return obs, info
 
     def _on_reset(self) -> None:
         """Hook for subclasses (the scripted controller resets here)."""
@@ -207,80 +281,101 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         res = self.sim.step(ctrl)
         acc = self._acc
         acc.control_steps += 1
+        if res.diverged:
+            acc.diverged = True
+            acc.fell = acc.goal = False
+            return True
         acc.energy += res.energy
-        acc.diverged |= res.diverged
-        acc.touchdowns.extend(res.touchdowns)
-        bad = sum(t.in_zone for t in res.touchdowns)
-        acc.new_violations += bad
-        self._violations += bad
-        fell, goal = self._episode_flags()
-        return acc.diverged or fell or goal or (bad > 0 and self.terminate_on_violation)
+        if res.touchdowns:
+            acc.touchdowns.extend(res.touchdowns)
+            bad = sum(t.in_zone for t in res.touchdowns)
+            acc.new_violations += bad
+            self._violations += bad
+        acc.fell, acc.goal = self._episode_flags()
+        return acc.fell or acc.goal or (acc.new_violations > 0 and self.terminate_on_violation)
 
     def _episode_flags(self) -> tuple[bool, bool]:
-        d = self.data
-        if self._acc.diverged:
-            return True, False
-        fell = rewards.has_fallen(
-            float(d.qpos[2]), robot.tilt(d.qpos[3:7]), self.min_trunk_height, self.max_tilt
-        )
-        return fell, float(d.qpos[0]) >= self.layout.goal_x
+        """(fell, goal reached) for the current, finite, state."""
+        x, _, h, _, qx, qy, _ = self.sim.views["qpos"][0:7].tolist()
+        cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy)
+        tilt = math.acos(min(1.0, max(-1.0, cos_tilt)))
+        fell = rewards.has_fallen(h, tilt, self.min_trunk_height, self.max_tilt)
+        return fell, x >= self._goal_x
 
     def _finish(
         self, extra_info: Mapping[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Reward, episode end and info for the env step that the last _advance calls made."""
         acc = self._acc
-        x_now = float(self.data.qpos[0]) if not acc.diverged else acc.x_start
-        if not np.isfinite(x_now):
-            x_now = acc.x_start
-        fell, goal = self._episode_flags()
-        dt = self.dt * max(acc.control_steps, 1)
+        if acc.control_steps == 0 and not acc.diverged:
+            acc.fell, acc.goal = self._episode_flags()
+        fell, goal = acc.fell, acc.goal
+        qpos = self.sim.views["qpos"]
+        x_now = acc.x_start if acc.diverged else float(qpos[0])
         terms = rewards.reward_terms(
-            self.weights, x_now - acc.x_start, dt, acc.energy, acc.new_violations, fell
+            self.weights,
+            x_now - acc.x_start,
+            self._dt * max(acc.control_steps, 1),
+            acc.energy,
+            acc.new_violations,
+            fell or acc.diverged,
         )
         reward = rewards.total(terms)
         terminated = bool(
             acc.diverged or fell or goal or (acc.new_violations > 0 and self.terminate_on_violation)
         )
-        if self.perception is not None and not acc.diverged:
-            self.perception.update(x_now, float(self.data.qpos[1]))
-        obs = self._get_obs()
-        info = self._info(terms, fell, goal)
+        if acc.diverged:
+            obs = self._last_obs.copy()
+        else:
+            if self._camera and self.perception is not None:
+                self.perception.update(x_now, float(qpos[1]))
+            obs = self._get_obs()
+        info = self._info(terms)
         if extra_info:
             info.update(extra_info)
-        self._acc = _StepAccumulator(x_start=x_now)
+        acc.restart(x_now)
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, False, info
 
     # ---- observation and info -------------------------------------------------------------
     def _get_obs(self) -> NDArray[np.float32]:
-        d = self.data
-        window = observation.map_window(
-            self.forbidden_map(), float(d.qpos[0]), self.map_length, self.map_samples
-        )
-        obs = observation.build(d, self.sim.ids, self.sim.contacts(), window)
-        if not np.isfinite(obs).all():
-            obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        views = self.sim.views
+        qpos = views["qpos"]
+        fmap = self.forbidden_map()
+        sampler = self._sampler
+        if sampler is None or sampler.fmap is not fmap:
+            sampler = self._sampler = observation.MapSampler(
+                fmap, self.map_length, self.map_samples
+            )
+        window = sampler.window(float(qpos[0]))
+        contacts = [f > CONTACT_THRESHOLD for f in views["touch"].tolist()]
+        obs = self._obs_builder.build(qpos, views["qvel"], contacts, window)
+        self._last_obs = obs
+        return obs
 
-    def _info(self, terms: Mapping[str, float] | None, fell: bool, goal: bool) -> dict[str, Any]:
-        d = self.data
-        yaw, _, _ = robot.yaw_pitch_roll(d.qpos[3:7])
+    def _info(self, terms: Mapping[str, float] | None) -> dict[str, Any]:
+        acc, d, views = self._acc, self.sim.data, self.sim.views
+        if acc.diverged:
+            x, y, vx, yaw = self._last_kin
+        else:
+            x, y, _, qw, qx, qy, qz = views["qpos"][0:7].tolist()
+            vx = float(views["qvel"][0])
+            yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+            self._last_kin = (x, y, vx, yaw)
         info: dict[str, Any] = {
-            "x_position": float(d.qpos[0]),
-            "y_position": float(d.qpos[1]),
-            "x_velocity": float(d.qvel[0]),
+            "x_position": x,
+            "y_position": y,
+            "x_velocity": vx,
             "yaw": yaw,
             "violations": self._violations,
-            "touchdowns": tuple(t.to_dict() for t in self._acc.touchdowns),
-            "fell": bool(fell),
-            "goal_reached": bool(goal),
-            "physics_diverged": bool(self._acc.diverged),
+            "touchdowns": tuple(t.to_dict() for t in acc.touchdowns) if acc.touchdowns else (),
+            "fell": bool(acc.fell),
+            "goal_reached": bool(acc.goal),
+            "physics_diverged": bool(acc.diverged),
             "time": float(d.time),
         }
-        for key in ("reward_forward", "reward_energy", "reward_violation", "reward_fall"):
-            info[key] = 0.0 if terms is None else float(terms[key])
+        info.update(_ZERO_TERMS if terms is None else terms)
         return info
 
     # ---- rendering ------------------------------------------------------------------------
@@ -291,14 +386,13 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if self._renderer is None:
             from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
-            cam = self.camera_name or C.TRACK_CAMERA
             self._renderer = MujocoRenderer(
                 self.model,
                 self.data,
-                DEFAULT_CAMERA if cam is None else None,
+                None,
                 width=self.width,
                 height=self.height,
-                camera_name=cam,
+                camera_name=self.camera_name,
             )
         return self._renderer.render(self.render_mode)
 
@@ -311,4 +405,9 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None
+        state["_sampler"] = None
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind_observation()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -20,19 +21,27 @@ KNEE_ACTION_SCALE = 0.6
 def check_action(action: Any, shape: tuple[int, ...]) -> tuple[NDArray[np.float64], bool]:
     """Validate an action: right shape, finite; returns it clipped to [-1, 1] and a clip flag.
 
-    Raises ValueError naming the offending entries for NaN/inf or a wrong shape.
+    Raises ValueError naming the offending entries for NaN/inf, or giving the shapes.
     """
-    arr = np.asarray(action, dtype=np.float64)
+    if isinstance(action, np.ndarray) and action.dtype.kind == "f":
+        arr = action  # float32 or float64: used as is (read only)
+    else:
+        try:
+            arr = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"action must be an array of shape {shape}: {err}") from None
     if arr.shape != shape:
         raise ValueError(f"action must have shape {shape}, got {arr.shape}: {arr.tolist()}")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        raise ValueError(
-            f"action has non-finite entries at indices {np.nonzero(bad)[0].tolist()}: "
-            f"{arr.tolist()}"
-        )
-    clipped = np.clip(arr, -1.0, 1.0)
-    return clipped, bool(np.any(clipped != arr))
+    values = arr.ravel().tolist()
+    if not math.isfinite(sum(values)):  # NaN or inf somewhere (or a sum overflow)
+        bad = ~np.isfinite(arr.ravel())
+        if bad.any():
+            raise ValueError(
+                f"action has non-finite entries at indices {np.nonzero(bad)[0].tolist()}: {values}"
+            )
+    if max(values) > 1.0 or min(values) < -1.0:
+        return np.clip(arr, -1.0, 1.0), True
+    return arr, False
 
 
 class FrogCrossEnv(FrogBaseEnv):
@@ -54,8 +63,10 @@ class FrogCrossEnv(FrogBaseEnv):
     ``Box(-1, 1, (8,), float32)``: normalised joint position targets around the nominal pose,
     ``q_target = q_nominal + scale * action`` (hip scale 0.6 rad, knee scale 0.6 rad), tracked
     by MuJoCo PD servos at every physics step (kp = 800 N m/rad, kv = 20 N m s/rad, torque
-    limit 120 N m, set in ``assets/frog.xml``). Finite actions outside [-1, 1] are clipped and
-    reported in ``info["action_clipped"]``; NaN or inf raise ``ValueError``.
+    limit 120 N m, set in ``assets/frog.xml``). The action is held for the control period
+    ``dt = frame_skip x timestep = 8 x 0.0025 s = 0.02 s`` (timestep chosen by
+    ``benchmarks/timestep.py``, see ``docs/physics.md``). Finite actions outside [-1, 1]
+    are clipped and reported in ``info["action_clipped"]``; NaN or inf raise ``ValueError``.
 
     | Num | Action            | Joint     | Unit              |
     |-----|-------------------|-----------|-------------------|
@@ -97,22 +108,30 @@ class FrogCrossEnv(FrogBaseEnv):
     - ``reward_violation = -violation_penalty * n``, n touchdowns inside a forbidden zone;
     - ``reward_fall = -fall_penalty`` when the robot falls or the physics diverges.
 
+    Each term is rounded to a multiple of 2**-30 (and limited to +-1e6), so their sum is
+    exact in floating point in any order: ``reward == sum(info[k] for k in reward keys)``.
+
     ## Starting State
-    Nominal standing pose (hip 0.25 rad, knee 0.5 rad: feet under the hips), trunk centre at
-    x = y = 0 facing +x, feet on the ground, plus uniform joint noise of
-    ``reset_noise_scale`` rad. ``reset(seed=s)`` generates a layout from the env's terrain
+    Nominal standing pose (hip 0.25 rad, knee 0.5 rad: feet under the hips) plus uniform
+    joint noise of ``reset_noise_scale`` rad, feet on the ground; the robot then stands 1 s
+    under the PD hold of that pose inside ``reset`` (so it starts loaded and at rest, not
+    sagging into its servos' static deflection) and is put back at x = y = 0 facing +x with
+    zero velocity and time 0. ``reset(seed=s)`` generates a layout from the env's terrain
     config and ``s``; ``reset(options={"layout": path_or_dict_or_Layout})`` uses that layout.
 
     ## Episode End
     Terminated when the trunk centre passes ``goal_x`` (success), the robot falls (trunk centre
     below ``min_trunk_height`` or tilt above ``max_tilt``), a foot lands in a forbidden zone
     (if ``terminate_on_violation``), or the physics diverges (``info["physics_diverged"]``,
-    a finite reward and observation, no reset behind the user's back). Truncated by the
+    a finite reward, the last finite observation, no reset behind the user's back: MuJoCo's
+    auto-reset is disabled and ``env.unwrapped.data`` keeps the diverged state). Truncated by the
     TimeLimit wrapper: 3000 steps (60 s) by default.
 
     ## Info
     ``x_position``, ``y_position``, ``x_velocity``, ``yaw``, ``violations`` (episode count),
-    ``touchdowns`` (this step's landings: leg, x, y, t, in_zone), ``fell``, ``goal_reached``,
+    ``touchdowns`` (this step's landings: leg, x, y, t, in_zone; a foot that regains contact
+    within 1 cm of where it lost it, a bounce or a rock, is no new landing), ``fell``,
+    ``goal_reached``,
     ``physics_diverged``, ``time``, ``action_clipped`` and the ``reward_*`` terms.
 
     ## Arguments
@@ -121,7 +140,7 @@ class FrogCrossEnv(FrogBaseEnv):
     | Argument               | Default       | Meaning                                            |
     |------------------------|---------------|----------------------------------------------------|
     | xml_file               | "scene.xml"   | bare names resolve in frog_env/assets, paths pass  |
-    | frame_skip             | 10            | physics steps per control step (dt = 0.02 s)       |
+    | frame_skip             | 8             | physics steps per control step (dt = 0.02 s)       |
     | terrain                | TerrainConfig()| layout generator config (dataclass or dict)       |
     | perception             | PerceptionConfig() | perfect / camera, boundary noise              |
     | forward_reward_weight  | 1.0           |                                                    |
@@ -149,10 +168,11 @@ class FrogCrossEnv(FrogBaseEnv):
             [HIP_ACTION_SCALE, KNEE_ACTION_SCALE] * C.N_LEGS, dtype=np.float64
         )
         self.nominal = np.asarray(C.NOMINAL_QPOS_JOINTS, dtype=np.float64)
+        self._action_shape = (8,)
 
     def step(
         self, action: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        act, clipped = check_action(action, self.action_space.shape)
+        act, clipped = check_action(action, self._action_shape)
         self._advance(self.nominal + self.action_scale * act)
         return self._finish({"action_clipped": clipped})

@@ -1,0 +1,1 @@
+"""Benchmarks of frog-env: physics timestep convergence and step rates (run as ``python -m``)."""
