@@ -1,0 +1,327 @@
+"""Residual ids on top of the scripted baseline: ``FrogCrossFoothold-v0``, ``FrogCrossAmplitude-v0``.
+
+Both run the paper's controller (:class:`frog_env.controller.ScriptedController`) inside the
+env; the agent only adds a residual. A zero action reproduces the scripted baseline exactly
+(same trajectory, same metrics, bit for bit; ``tests/test_residual.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from frog_env import constants as C
+from frog_env.controller import ControllerConfig, ScriptedController
+from frog_env.envs.base import FrogBaseEnv
+from frog_env.envs.frog_cross_v0 import check_action
+
+STILL_SPEED = 0.05
+"""Trunk speed (m/s) below which a halted robot counts as at rest."""
+STILL_TIME = 2.0
+"""Seconds at rest, after the planner declared the way impassable, that end the episode."""
+MAX_PERIOD_STEPS = 600
+"""Safety bound on control steps inside one Foothold env step (12 s)."""
+GAITS = ("trot", "walk", "stop")
+
+
+class _ScriptedEnv(FrogBaseEnv):
+    """Shared part: the inner controller, the stop-and-rest episode end, extra info."""
+
+    def __init__(
+        self,
+        controller: ControllerConfig | None = None,
+        planner_mode: str = "planner",
+        record_trajectory: bool = False,
+        **kwargs: Any,
+    ):
+        super().__init__(**kwargs)
+        self._init_kwargs = {
+            "controller": controller,
+            "planner_mode": planner_mode,
+            "record_trajectory": record_trajectory,
+            **kwargs,
+        }
+        self.record_trajectory = bool(record_trajectory)
+        self.trajectory: list[dict[str, Any]] = []
+        """Per control step (if ``record_trajectory``): t, q_des, q, foot and hip positions,
+        contacts, CPG state, gait; for the paper's Fig. 4/5 style plots."""
+        cfg = controller or ControllerConfig()
+        if planner_mode not in ("planner", "blind"):
+            raise ValueError(f"planner_mode={planner_mode!r} must be 'planner' or 'blind'")
+        self.controller_config = replace(cfg, mode=planner_mode)
+        self.update_perception_each_step = False
+        self.controller: ScriptedController | None = None
+        self._still = 0.0
+        self.stopped = False
+
+    def _on_reset(self) -> None:
+        self.controller = ScriptedController(
+            self.model, self.sim.ids, self.dt, self.controller_config
+        )
+        self.controller.reset(self.data)
+        self.trajectory = []
+        self._still = 0.0
+        self.stopped = False
+
+    def _control_step(self) -> bool:
+        """Finish the controller's control step, step the physics; True if the episode ends."""
+        ctl = self.controller
+        assert ctl is not None
+        n_before = len(self._acc.touchdowns)
+        done = self._advance(ctl.finish(self.data))
+        for td in self._acc.touchdowns[n_before:]:
+            ctl.on_touchdown(C.LEG_INDEX[td.leg], td.x, td.t)
+        if self.record_trajectory:
+            self._record()
+        if ctl.halted:
+            speed = float(np.linalg.norm(self.data.qvel[0:2]))
+            self._still = self._still + self.dt if speed < STILL_SPEED else 0.0
+            if self._still >= STILL_TIME:
+                self.stopped = True
+                done = True
+        return done
+
+    def _record(self) -> None:
+        ctl, d, ids = self.controller, self.data, self.sim.ids
+        assert ctl is not None
+        self.trajectory.append(
+            {
+                "t": float(d.time),
+                "q_des": np.asarray(getattr(ctl, "last_q_des", np.zeros(8))).copy(),
+                "q": d.qpos[ids.joint_qpos].copy(),
+                "foot_pos": d.site_xpos[ids.foot_sites].copy(),
+                "hip_pos": d.xpos[ids.hip_bodies].copy(),
+                "contacts": self.sim.contacts().copy(),
+                "cpg_state": ctl.cpg.state.copy(),
+                "gait": "stop" if ctl.halted else ctl.cpg.gait,
+                "trunk_pos": d.qpos[0:3].copy(),
+            }
+        )
+
+    def _period_start(self) -> bool:
+        """Advance the controller; at a period boundary refresh the perceived map first."""
+        ctl = self.controller
+        assert ctl is not None and self.perception is not None
+        return ctl.advance(self.data, self.perception.map)
+
+    def _update_map(self) -> None:
+        assert self.perception is not None
+        self.perception.update(float(self.data.qpos[0]), float(self.data.qpos[1]))
+
+    def _extra_info(self) -> dict[str, Any]:
+        ctl = self.controller
+        assert ctl is not None
+        plan = ctl.plan
+        return {
+            "stopped": self.stopped,
+            "gait": ctl.cpg.gait if not ctl.halted else "stop",
+            "planned_footholds": ctl.planned_footholds.copy(),
+            "proposal_steps": None if plan is None else np.asarray(plan.steps).copy(),
+            "amplitude_clip_events": ctl.clip_events,
+        }
+
+    def _controller_features(self) -> NDArray[np.float64]:
+        """Planner proposal (S_i, H, gait one-hot) and feet relative to the trunk (m)."""
+        ctl = self.controller
+        assert ctl is not None
+        plan = ctl.plan
+        steps = np.zeros(4) if plan is None else np.asarray(plan.steps, dtype=np.float64)
+        H = 0.0 if plan is None else float(plan.hip_displacement)
+        gait = "trot" if plan is None else ("stop" if plan.stop else plan.gait)
+        one_hot = np.array([g == gait for g in GAITS], dtype=np.float64)
+        feet = self.data.site_xpos[self.sim.ids.foot_sites][:, 0] - self.data.qpos[0]
+        return np.concatenate([steps, [H], one_hot, feet])
+
+
+class FrogCrossFootholdEnv(_ScriptedEnv):
+    r"""The paper's controller with a learned per-leg step-length residual, one step per period.
+
+    ## Description
+    Same robot, terrain, perception, rewards and episode ends as ``FrogCross-v0`` (see its
+    docstring). Inside, the scripted baseline (CPG + amplitude adjustment + PD/ID + the
+    gait planner) walks the robot. Each env step is one gait period: the planner has just
+    proposed the steps S_i, the hip displacement H and the gait (in the observation); the
+    action adds a residual to each S_i before amplitude adjustment (eqs 6-7); the period
+    then runs in physics until the next planning point (or the episode ends).
+
+    ## Action Space
+    ``Box(-1, 1, (4,), float32)``: step-length residuals of LF, RF, LH, RH, scaled by
+    ``step_residual_scale`` (default 0.10 m). Residuals are not filtered: a step into a
+    forbidden zone is counted and penalised. Out-of-range finite actions are clipped
+    (``info["action_clipped"]``); NaN/inf raise ``ValueError``. A planner stop ignores the
+    residual.
+
+    ## Observation Space
+    The 91 entries of ``FrogCross-v0`` followed by 12 (``observation_structure``):
+
+    | Index   | Observation                                       | Unit |
+    |---------|---------------------------------------------------|------|
+    | 91-94   | proposed steps S_i, LF, RF, LH, RH                | m    |
+    | 95      | proposed hip displacement H                       | m    |
+    | 96-98   | proposed gait one-hot (trot, walk, stop)          |      |
+    | 99-102  | feet x relative to the trunk centre               | m    |
+
+    ## Rewards
+    As ``FrogCross-v0``, over the whole period: ``reward_forward`` is the mean forward
+    velocity over the period times ``forward_reward_weight``; energy and violations are
+    summed over the period.
+
+    ## Episode End
+    As ``FrogCross-v0``, plus: when the planner declares the way impassable, the robot stops
+    and, after ``2 s`` at rest, the episode terminates with ``info["stopped"] = True``.
+    TimeLimit: 150 periods.
+
+    ## Arguments
+    Those of ``FrogCross-v0`` plus ``step_residual_scale`` (m, default 0.10),
+    ``controller`` (a :class:`ControllerConfig`) and ``planner_mode`` ("planner", or "blind":
+    CPG trot with no planner).
+
+    ## Version History
+    - v0: initial release.
+    """
+
+    def __init__(self, step_residual_scale: float = 0.10, **kwargs: Any):
+        if not np.isfinite(step_residual_scale) or step_residual_scale < 0:
+            raise ValueError(f"step_residual_scale={step_residual_scale!r} must be finite and >= 0")
+        super().__init__(**kwargs)
+        self._init_kwargs["step_residual_scale"] = step_residual_scale
+        self.step_residual_scale = float(step_residual_scale)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
+        self.observation_structure = {
+            **self.observation_structure,
+            "proposal_steps": 4,
+            "proposal_hip_displacement": 1,
+            "proposal_gait": 3,
+            "feet_x": 4,
+        }
+        low = np.concatenate([self.observation_space.low, np.full(12, -np.inf, np.float32)])
+        high = np.concatenate([self.observation_space.high, np.full(12, np.inf, np.float32)])
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+
+    def _on_reset(self) -> None:
+        super()._on_reset()
+        self._run_to_period_start()
+
+    def _run_to_period_start(self) -> bool:
+        """Step physics until the controller reaches a planning point; True if it ended."""
+        for _ in range(MAX_PERIOD_STEPS):
+            if self._period_start():
+                return False
+            if self._control_step():
+                return True
+        return False
+
+    def _get_obs(self) -> NDArray[np.float32]:
+        base = super()._get_obs()
+        if self.controller is None:
+            return np.concatenate([base, np.zeros(12, np.float32)])
+        return np.concatenate([base, self._controller_features().astype(np.float32)])
+
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        act, clipped = check_action(action, self.action_space.shape)
+        ctl = self.controller
+        assert ctl is not None
+        residual = act * self.step_residual_scale
+        done = False
+        if ctl.plan is not None and ctl.new_period:
+            ctl.commit(self.data, residual)
+            done = self._control_step()
+        if not done:
+            self._update_map()
+            done = self._run_to_period_start()
+        info = self._extra_info()
+        info["action_clipped"] = clipped
+        info["residual"] = residual
+        obs, reward, terminated, truncated, base_info = self._finish(info)
+        return obs, reward, terminated or self.stopped, truncated, base_info
+
+
+class FrogCrossAmplitudeEnv(_ScriptedEnv):
+    r"""The paper's controller with learned residuals on each leg's hip amplitudes.
+
+    ## Description
+    As ``FrogCrossFoothold-v0``, but the agent acts at every control step (0.02 s) on the
+    amplitudes of eq. 5: the residuals are added to each leg's forward (theta+) and backward
+    (theta-) amplitude before the joint targets are computed.
+
+    ## Action Space
+    ``Box(-1, 1, (8,), float32)``: (theta+, theta-) residuals of LF, RF, LH, RH in that
+    order, scaled by ``amplitude_residual_scale`` (default 0.05 rad, about 3.7 cm of foot
+    travel each). Amplitudes are floored at 0 after the residual (reported in
+    ``info["amplitude_floored"]``). Clipping and errors as ``FrogCross-v0``.
+
+    ## Observation Space
+    The 103 entries of ``FrogCrossFoothold-v0`` (the latest proposal stays in the
+    observation through the period) followed by the current amplitudes (theta+ x4,
+    theta- x4, rad) and the CPG state (x_i, y_i for LF, RF, LH, RH): 119 entries.
+
+    ## Rewards, Episode End, Arguments
+    As ``FrogCrossFoothold-v0`` (per control step; TimeLimit 3000 steps), with
+    ``amplitude_residual_scale`` (rad) instead of ``step_residual_scale``.
+
+    ## Version History
+    - v0: initial release.
+    """
+
+    def __init__(self, amplitude_residual_scale: float = 0.05, **kwargs: Any):
+        if not np.isfinite(amplitude_residual_scale) or amplitude_residual_scale < 0:
+            raise ValueError(
+                f"amplitude_residual_scale={amplitude_residual_scale!r} must be finite and >= 0"
+            )
+        super().__init__(**kwargs)
+        self._init_kwargs["amplitude_residual_scale"] = amplitude_residual_scale
+        self.amplitude_residual_scale = float(amplitude_residual_scale)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(8,), dtype=np.float32)
+        self.observation_structure = {
+            **self.observation_structure,
+            "proposal_steps": 4,
+            "proposal_hip_displacement": 1,
+            "proposal_gait": 3,
+            "feet_x": 4,
+            "theta_plus": 4,
+            "theta_minus": 4,
+            "cpg_state": 8,
+        }
+        n_extra = 28
+        low = np.concatenate([self.observation_space.low, np.full(n_extra, -np.inf, np.float32)])
+        high = np.concatenate([self.observation_space.high, np.full(n_extra, np.inf, np.float32)])
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+
+    def _get_obs(self) -> NDArray[np.float32]:
+        base = super()._get_obs()
+        ctl = self.controller
+        if ctl is None:
+            return np.concatenate([base, np.zeros(28, np.float32)])
+        extra = np.concatenate(
+            [
+                self._controller_features(),
+                ctl.amps.theta_plus,
+                ctl.amps.theta_minus,
+                ctl.cpg.state.reshape(-1),
+            ]
+        )
+        return np.concatenate([base, extra.astype(np.float32)])
+
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        act, clipped = check_action(action, self.action_space.shape)
+        ctl = self.controller
+        assert ctl is not None
+        ctl.amplitude_residual = act.reshape(C.N_LEGS, 2) * self.amplitude_residual_scale
+        if self._period_start():
+            ctl.commit(self.data, None)
+        done = self._control_step()
+        if ctl.new_period and not done:
+            self._update_map()
+        info = self._extra_info()
+        info["action_clipped"] = clipped
+        info["amplitude_floored"] = bool(ctl.amplitude_floored)
+        obs, reward, terminated, truncated, base_info = self._finish(info)
+        return obs, reward, terminated or self.stopped, truncated, base_info
