@@ -42,7 +42,7 @@ LEG_LENGTH: Final = THIGH_LENGTH + SHANK_LENGTH
 FOOT_RADIUS: Final = 0.03
 TOTAL_MASS: Final = 55.0
 
-KNEE_STANCE: Final = 0.5
+KNEE_STANCE: Final = 0.9
 """Knee flexion (rad) in stance and in the nominal pose (a straight knee is singular)."""
 LEG_LENGTH_EFFECTIVE: Final = 2.0 * THIGH_LENGTH * math.cos(KNEE_STANCE / 2.0)
 """Hip-to-foot distance (m) at the stance knee flexion; used as L in eqs 6-7."""

@@ -32,7 +32,7 @@ from frog_env import constants as C
 from frog_env import robot
 from frog_env.amplitude import AmplitudeConfig, Amplitudes, adjust
 from frog_env.control import ControlConfig, InverseDynamics, actuator_command
-from frog_env.cpg import CPG, CPGConfig, normalised
+from frog_env.cpg import CPG, CPGConfig, normalised, rk4_step
 from frog_env.joint_targets import JointTargetConfig, joint_targets
 from frog_env.perception import ForbiddenMap
 from frog_env.planner import Plan, PlannerConfig, blind_plan, plan_period
@@ -59,6 +59,10 @@ class ControllerConfig:
     control: ControlConfig = field(default_factory=ControlConfig)
     trot: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(0.8, 0.75))
     walk: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(1.2, 0.8))
+    walk_pattern: Literal["walk", "trot"] = "walk"
+    """Leg timing of the planner's walk periods: "walk" (the paper's four-beat sequence
+    RF -> LH -> RH -> LF) or "trot" (the same per-leg steps, with the diagonal-pair timing
+    of the trot)."""
     mode: Literal["planner", "blind"] = "planner"
     """"blind": CPG trot with S_i = A everywhere (no planner), a leaderboard entry."""
     cpg_substeps: int = 4
@@ -76,6 +80,24 @@ class ControllerConfig:
     max_foothold_correction: float = 0.05
     """Largest change (m) of a landing point, relative to the hip, made by the retargeting:
     the foot stays near where eq. 7 puts it, so it keeps catching the trunk."""
+    max_foothold_correction_walk: float = 0.3
+    """The same bound in walk periods: three feet carry the trunk, so the swing foot may go
+    wherever the planner wants it (landing precisely at obstacle edges)."""
+    stance_mode: Literal["velocity", "planned", "walk_velocity"] = "walk_velocity"
+    """How theta-_i is chosen at touchdown. "planned": the period's eq. 6 value from the
+    planned previous amplitudes. "velocity": eq. 6 with the realised landing and a stance
+    hip travel ``k_H = v_cmd T_stance``, where ``v_cmd = H / T + body_gain (x_ref - x)``
+    and x_ref advances by each period's H: every stance leg sweeps at one commanded trunk
+    speed and the trunk stays where the footholds put it (extension). "walk_velocity":
+    "velocity" in walk periods, "planned" in trot periods (default)."""
+    body_gain: float = 1.0
+    """Feedback gain (1/s) of the trunk position on the commanded stance speed."""
+    max_body_speed: float = 0.6
+    max_body_error: float = 0.05
+    body_offset: float = 0.0
+    """Trunk reference ahead of the mean of (foothold - hip offset) at a period start (m)."""
+    """The trunk position error (m) is clipped to this before the feedback gain."""
+    """Limit (m/s) of the commanded stance speed."""
     velocity_time_constant: float = 0.4
     """Filter time constant (s) of the trunk velocity used to predict the hip at touchdown."""
     trot_stagger: bool = True
@@ -170,11 +192,17 @@ class ScriptedController:
         self._events = (np.zeros(C.N_LEGS, dtype=bool), np.zeros(C.N_LEGS, dtype=bool))
         self.amplitude_residual = np.zeros((C.N_LEGS, 2))
         self.amplitude_floored = False
+        self.steer = np.zeros(C.N_LEGS)
+        self.stance_angle = np.zeros(C.N_LEGS)
+        self.walk_period = False
+        self.x_ref = 0.0
+        self.v_cmd = 0.0
 
     def reset(self, data: mujoco.MjData) -> None:
         """Start of an episode: foot frames at the feet's initial positions."""
         self.reset_state()
         feet = robot.foot_positions(data, self.ids)
+        self.x_ref = float(data.qpos[0])
         self.origins = feet[:, 0].copy()
         self.targets = self.origins.copy()
         self.planned_footholds = self.origins.copy()
@@ -209,6 +237,14 @@ class ScriptedController:
             return False
         self.cpg.step(self.dt, cfg.cpg_substeps)
         self._events = self.cpg.last_events
+        period = self.cpg.cfg.period
+        if not self.stopping:
+            self.x_ref += self.H_plan / period * self.dt
+        lag = float(
+            np.clip(self.x_ref - float(data.qpos[0]), -cfg.max_body_error, cfg.max_body_error)
+        )
+        v = self.H_plan / period + cfg.body_gain * lag
+        self.v_cmd = 0.0 if self.stopping else float(np.clip(v, 0.0, cfg.max_body_speed))
         if self._events[1][RF]:
             self._propose(data, fmap)
             return True
@@ -226,6 +262,9 @@ class ScriptedController:
             if self.stopping:
                 self._stop_swings[i] = True
         self._swing_t += self.dt
+        if self._velocity_stance():
+            self._data = data
+            self._sweep_stances()
         self._retarget_swings(data)
         if self.stopping and self._stop_swings.all() and not swing_started.any():
             if np.all(self.cpg.state[:, 1] > 0.0):
@@ -272,7 +311,9 @@ class ScriptedController:
                 plan = plan_period(progress, self.origins, fmap.tracks, cfg.planner)
                 if plan.gait == "trot":
                     steps0 = np.where(TROT_FIRST, 0.5, 1.0) * cfg.planner.step_length
-                    plan = dataclasses.replace(plan, steps=steps0, hip_displacement=float(np.mean(steps0)))
+                    plan = dataclasses.replace(
+                        plan, steps=steps0, hip_displacement=float(np.mean(steps0))
+                    )
             else:
                 shift = self._frame_shift()
                 plan = plan_period(progress - shift, self.origins + shift, fmap.tracks, cfg.planner)
@@ -307,8 +348,13 @@ class ScriptedController:
         else:
             self._plan_amplitudes(steps)
         if not plan.stop:
-            self._steer(self._heading_correction(data))
+            self.steer = self._heading_correction(data)
+            if self.cfg.stance_mode == "planned":
+                self._steer(self.steer)
         self.planned_footholds = self.origins + progress + steps
+        # Trunk reference: centred over the feet at the period start, then H per period.
+        hips = np.asarray(C.HIP_X)
+        self.x_ref = float(np.mean(self.origins + progress - hips)) + self.cfg.body_offset
         self.periods.append(
             PeriodLog(
                 self._t,
@@ -320,6 +366,9 @@ class ScriptedController:
             )
         )
         gait = "walk" if plan.gait != "trot" else "trot"
+        self.walk_period = gait == "walk"
+        if self.cfg.walk_pattern == "trot":
+            gait = "trot"
         if gait != self.cpg.gait:
             self.cpg.set_gait(gait)
             self.cpg.set_config(self.cfg.walk if gait == "walk" else self.cfg.trot)
@@ -372,18 +421,50 @@ class ScriptedController:
         """k_H of eq. 6 read as the hip travel during one stance: duty x mean step (m)."""
         return self.H_plan * self.cpg.cfg.duty_factor
 
-    def _start_stance(self, i: int, data: mujoco.MjData) -> None:
-        """Touchdown phase of leg i: latch theta-_i of the period's planned amplitudes (eq. 6).
+    def _velocity_stance(self) -> bool:
+        """Whether the stance legs follow the commanded trunk speed in this period."""
+        mode = self.cfg.stance_mode
+        return mode == "velocity" or (mode == "walk_velocity" and self.walk_period)
 
-        The planned amplitudes come from eqs 6-7 with the *planned* previous amplitudes, so
-        every stance ends at the same place relative to its foothold whatever the swing
-        retargeting did: that ties the trunk to the footholds.
+    def _start_stance(self, i: int, data: mujoco.MjData) -> None:
+        """Touchdown phase of leg i: its backward amplitude theta-_i (eq. 6).
+
+        "planned" stance mode: the period's planned eq. 6 value (from the planned previous
+        amplitudes). "velocity" (default): eq. 6 solved with the landing this swing commanded
+        (``L sin(k-1_theta+) - k-1_u``) and a stance hip travel ``v_cmd * T_stance`` plus the
+        heading correction, so all stance legs sweep at the commanded trunk speed.
         """
         tm = self.amps.theta_minus.copy()
-        tm[i] = self.planned.theta_minus[i]
+        if not self._velocity_stance():
+            tm[i] = self.planned.theta_minus[i]
+        else:
+            L = self.cfg.amplitude.leg_length
+            landing = L * np.sin(self.amps.theta_plus[i]) - self.amps.u[i]
+            self.stance_angle[i] = float(np.arcsin(np.clip(landing / L, -1.0, 1.0)))
         self.amps = Amplitudes(
             self.amps.theta_plus.copy(), tm, self.amps.u.copy(), self.amps.clipped.copy()
         )
+
+    def _sweep_stances(self) -> None:
+        """ "velocity" stance mode: every stance foot moves back relative to its hip at the
+        commanded trunk speed (plus the heading correction), integrated over one control
+        step; theta-_i is where the sweep has got to when the leg lifts off (eq. 6's k_H is
+        the integral of v_cmd over the stance)."""
+        cfg = self.cfg.amplitude
+        L = cfg.leg_length
+        stance = (self.cpg.state[:, 1] >= 0.0) & (
+            robot.foot_forces(self._data, self.ids) > CONTACT_FORCE
+        )
+        t_stance = np.pi / self.cpg.cfg.omega_stance
+        speed = self.v_cmd + (0.0 if self.stopping else self.steer / t_stance)
+        offset = L * np.sin(self.stance_angle) - np.maximum(speed, 0.0) * self.dt
+        lim = np.sin(cfg.max_amplitude)
+        hit = stance & (offset / L < -lim)
+        self.clip_events += int(np.count_nonzero(hit))
+        new = np.arcsin(np.clip(offset / L, -lim, lim))
+        self.stance_angle = np.where(stance, new, self.stance_angle)
+        tm = np.where(stance, -self.stance_angle, self.amps.theta_minus)
+        self.amps = Amplitudes(self.amps.theta_plus, tm, self.amps.u, self.amps.clipped)
 
     def _retarget_swings(self, data: mujoco.MjData) -> None:
         """Eq. 7 / eq. 8 for every leg in swing, from the measured hip and trunk velocity."""
@@ -408,9 +489,14 @@ class ScriptedController:
                 self.planned_footholds[i] if not self.stopping else hips[i] + self._v * remaining[i]
             )
             self.targets[i] = target
-            hip_td = hips[i] + self._v * remaining[i]
+            v = self.v_cmd if self._velocity_stance() else self._v
+            hip_td = hips[i] + v * remaining[i]
             nominal = L * np.sin(self.planned.theta_plus[i]) - self.planned.u[i]
-            lim_c = self.cfg.max_foothold_correction
+            lim_c = (
+                self.cfg.max_foothold_correction_walk
+                if self.walk_period
+                else self.cfg.max_foothold_correction
+            )
             offset = nominal + float(np.clip(target - hip_td - nominal, -lim_c, lim_c))
             ratio = offset / L
             lim = np.sin(cfg.max_amplitude)
@@ -424,12 +510,27 @@ class ScriptedController:
         self.amps = Amplitudes(tp, self.amps.theta_minus.copy(), u, self.amps.clipped.copy())
 
     # ---- joint targets and torques ----------------------------------------------------------
-    def _targets_at(self, state: FloatArray) -> FloatArray:
+    def _targets_at(self, state: FloatArray, stance_angle: FloatArray | None) -> FloatArray:
         cfg = self.cfg
         scale = 1.0 if cfg.start_ramp <= 0 else min(1.0, self._t / cfg.start_ramp)
         return joint_targets(
-            normalised(state), self._used_amplitudes(), cfg.amplitude, cfg.joints, scale
+            normalised(state),
+            self._used_amplitudes(),
+            cfg.amplitude,
+            cfg.joints,
+            scale,
+            stance_angle,
         )
+
+    def _stance_angles(self, ahead: int) -> FloatArray | None:
+        """Stance leg angles now (ahead=0) or one control step later (ahead=1)."""
+        if not self._velocity_stance():
+            return None
+        if ahead == 0:
+            return self.stance_angle
+        L = self.cfg.amplitude.leg_length
+        nxt = np.sin(self.stance_angle) - max(self.v_cmd, 0.0) * self.dt / L
+        return np.arcsin(np.clip(nxt, -1.0, 1.0))
 
     def _used_amplitudes(self) -> Amplitudes:
         """The amplitudes plus the residual of ``FrogCrossAmplitude-v0`` (floored at 0)."""
@@ -443,11 +544,9 @@ class ScriptedController:
         return Amplitudes(np.maximum(tp, 0.0), np.maximum(tm, 0.0), self.amps.u, self.amps.clipped)
 
     def _torques(self, data: mujoco.MjData) -> FloatArray:
-        q_des = self._targets_at(self.cpg.state)
-        from frog_env.cpg import rk4_step
-
+        q_des = self._targets_at(self.cpg.state, self._stance_angles(0))
         ahead = rk4_step(self.cpg.state, self.cpg.theta, self.cpg.cfg, self.dt)
-        q_next = self._targets_at(ahead)
+        q_next = self._targets_at(ahead, self._stance_angles(1))
         q_prev = self._q_hist[-1] if self._q_hist else q_des
         qd_des = (q_next - q_prev) / (2 * self.dt)
         qdd_des = (q_next - 2 * q_des + q_prev) / (self.dt * self.dt)

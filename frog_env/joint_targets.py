@@ -45,6 +45,14 @@ class JointTargetConfig:
     paper neglects the AEP/PEP height difference, but with stiff position-controlled legs
     a few mm decide which feet carry the trunk: uncompensated, the trunk rocks onto the
     legs nearest the vertical."""
+    swing_reach: float = 1.0
+    """Extension: the swing's hip input is ``clip(-1 + reach (x + 1), -1, 1)``: with
+    reach > 1 the leg reaches its forward amplitude before the end of the swing and the
+    foot then comes down onto the foothold, instead of arriving and landing at once.
+    1.0 is the paper's x_i."""
+    lift_exponent: float = 1.0
+    """Shape of the knee lift over the swing, ``knee_lift * (-y)**p``: p < 1 keeps the foot
+    high for longer before it comes down (long strides), p = 1 is the paper's y_i."""
     min_knee: float = 0.05
     """Smallest knee flexion (rad) the levelling may command (a straight knee is singular)."""
 
@@ -63,15 +71,16 @@ class JointTargetConfig:
 def knee_angle(y: ArrayLike, cfg: JointTargetConfig) -> FloatArray:
     """Knee flexion (rad): stance value plus ``knee_lift * (-y)`` while y < 0 (swing)."""
     y = np.asarray(y, dtype=np.float64)
-    return cfg.knee_stance + cfg.knee_lift * np.maximum(-y, 0.0)
+    return cfg.knee_stance + cfg.knee_lift * np.maximum(-y, 0.0) ** cfg.lift_exponent
 
 
 def shaped_hip_input(x: ArrayLike, y: ArrayLike, cfg: JointTargetConfig) -> FloatArray:
     """The oscillator output fed to eq. 5: x_i, or ``(2/pi) asin(x_i)`` in stance if linear."""
     x = np.clip(np.asarray(x, dtype=np.float64), -1.0, 1.0)
+    swing = np.clip(-1.0 + cfg.swing_reach * (x + 1.0), -1.0, 1.0)
     if cfg.stance_profile == "cosine":
-        return x
-    return np.where(np.asarray(y) >= 0.0, (2.0 / np.pi) * np.arcsin(x), x)
+        return np.where(np.asarray(y) >= 0.0, x, swing)
+    return np.where(np.asarray(y) >= 0.0, (2.0 / np.pi) * np.arcsin(x), swing)
 
 
 def joints_from_leg(leg_angle: ArrayLike, knee: ArrayLike) -> FloatArray:
@@ -90,6 +99,7 @@ def joint_targets(
     amp_cfg: AmplitudeConfig,
     cfg: JointTargetConfig,
     scale: float = 1.0,
+    stance_angle: ArrayLike | None = None,
 ) -> FloatArray:
     """The 8 joint targets (rad) for CPG state (4, 2); ``scale`` in [0, 1] fades the knee lift in.
 
@@ -108,6 +118,9 @@ def joint_targets(
         )
         affine = start * 0.5 * (1.0 + xl) - amps.theta_minus * 0.5 * (1.0 - xl)
         leg = np.where(s[:, 1] >= 0.0, affine, leg)
+    if stance_angle is not None:
+        # Controller-integrated stance leg angles (the "velocity" stance mode).
+        leg = np.where(s[:, 1] >= 0.0, np.asarray(stance_angle, dtype=np.float64), leg)
     base = level_knee(leg, cfg) if cfg.level_hips else cfg.knee_stance
     knee = base + scale * (knee_angle(s[:, 1], cfg) - cfg.knee_stance)
     return joints_from_leg(leg, knee)
