@@ -157,6 +157,9 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         )
         self.render_mode = render_mode
         self._camera = self.perception_config.model != "perfect"
+        self.update_perception_each_step = True
+        """Refresh a camera map every env step (False in the residual ids, whose controller
+        refreshes it once per gait period, at its planning point)."""
 
         self.sim = FrogSim(xml_file, frame_skip)
         self.sim.load(generate_layout(self.terrain_config, np.random.default_rng(0)))
@@ -327,7 +330,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if acc.diverged:
             obs = self._last_obs.copy()
         else:
-            if self._camera and self.perception is not None:
+            if self._camera and self.update_perception_each_step and self.perception is not None:
                 self.perception.update(x_now, float(qpos[1]))
             obs = self._get_obs()
         info = self._info(terms)
@@ -374,6 +377,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             "goal_reached": bool(acc.goal),
             "physics_diverged": bool(acc.diverged),
             "time": float(d.time),
+            "energy": float(acc.energy),
         }
         info.update(_ZERO_TERMS if terms is None else terms)
         return info
