@@ -2,7 +2,7 @@
   FROG (Four-legged Robot for Optimal Gaits), after Wu, Shao & Wang: a 55 kg quadruped with one
   hip pitch and one knee pitch joint per leg. Dimensions: trunk 1.15 m x 0.70 m, hips at
   x = +-0.45 m, y = +-0.30 m from the trunk centre, thigh + shank = 0.75 m, standing height
-  about 0.95 m (trunk centre 0.76 m, camera head on top). Frames and sign conventions:
+  about 0.95 m (trunk centre 0.71 m at the 0.9 rad stance knee, camera head on top). Frames and sign conventions:
   frog_env/constants.py. The actuators are PD servos computed by MuJoCo at every physics step:
       torque = clip(kp * (ctrl - q) - kv * qdot, -tau_max, tau_max)
   A feed-forward torque tau_ff is passed as ctrl = q_target + tau_ff / kp (see frog_env/control.py),
@@ -54,9 +54,9 @@
       <freejoint name="root"/>
       <geom name="trunk_geom" type="box" size="0.575 0.35 0.08" mass="43" contype="1" conaffinity="1"
             rgba="0.85 0.55 0.15 1"/>
-      <geom name="head_geom" type="box" pos="0.45 0 0.14" size="0.06 0.12 0.06" mass="1.0" rgba="0.2 0.2 0.25 1"/>
+      <geom name="head_geom" type="box" pos="0.45 0 0.185" size="0.06 0.12 0.06" mass="1.0" rgba="0.2 0.2 0.25 1"/>
       <site name="imu" pos="0 0 0" size="0.01"/>
-      <camera name="head" pos="0.5 0 0.17" xyaxes="0 -1 0 0.643 0 0.766" fovy="59.4"/>
+      <camera name="head" pos="0.5 0 0.225" xyaxes="0 -1 0 0.643 0 0.766" fovy="59.4"/>
       <camera name="track" mode="trackcom" pos="-1.2 -3.2 1.6" xyaxes="0.94 -0.34 0 0.12 0.33 0.94" fovy="50"/>
       <body name="LF_thigh" pos="0.45 0.3 0">
         <joint name="LF_hip" class="hip"/>
