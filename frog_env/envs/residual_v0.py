@@ -26,6 +26,15 @@ STILL_TIME = 2.0
 MAX_PERIOD_STEPS = 600
 """Safety bound on control steps inside one Foothold env step (12 s)."""
 GAITS = ("trot", "walk", "stop")
+PROPOSAL_PARTS = {
+    "proposal_steps": 4,
+    "proposal_hip_displacement": 1,
+    "proposal_gait": 3,
+    "feet_x": 4,
+}
+"""Observation parts the residual ids append: the planner's proposal and the feet (12)."""
+AMPLITUDE_PARTS = {"theta_plus": 4, "theta_minus": 4, "cpg_state": 8}
+"""Further parts of ``FrogCrossAmplitude-v0``: current amplitudes and CPG state (16)."""
 
 
 class _ScriptedEnv(FrogBaseEnv):
@@ -57,6 +66,14 @@ class _ScriptedEnv(FrogBaseEnv):
         self.controller: ScriptedController | None = None
         self._still = 0.0
         self.stopped = False
+
+    def _extend_observation(self, parts: dict[str, int]) -> None:
+        """Append unbounded float parts to ``observation_structure`` and the Box."""
+        self.observation_structure = {**self.observation_structure, **parts}
+        n = sum(parts.values())
+        low = np.concatenate([self.observation_space.low, np.full(n, -np.inf, np.float32)])
+        high = np.concatenate([self.observation_space.high, np.full(n, np.inf, np.float32)])
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
 
     def _on_reset(self) -> None:
         self.controller = ScriptedController(
@@ -191,16 +208,7 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
         self._init_kwargs["step_residual_scale"] = step_residual_scale
         self.step_residual_scale = float(step_residual_scale)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
-        self.observation_structure = {
-            **self.observation_structure,
-            "proposal_steps": 4,
-            "proposal_hip_displacement": 1,
-            "proposal_gait": 3,
-            "feet_x": 4,
-        }
-        low = np.concatenate([self.observation_space.low, np.full(12, -np.inf, np.float32)])
-        high = np.concatenate([self.observation_space.high, np.full(12, np.inf, np.float32)])
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self._extend_observation(PROPOSAL_PARTS)
 
     def _on_reset(self) -> None:
         super()._on_reset()
@@ -278,20 +286,7 @@ class FrogCrossAmplitudeEnv(_ScriptedEnv):
         self._init_kwargs["amplitude_residual_scale"] = amplitude_residual_scale
         self.amplitude_residual_scale = float(amplitude_residual_scale)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(8,), dtype=np.float32)
-        self.observation_structure = {
-            **self.observation_structure,
-            "proposal_steps": 4,
-            "proposal_hip_displacement": 1,
-            "proposal_gait": 3,
-            "feet_x": 4,
-            "theta_plus": 4,
-            "theta_minus": 4,
-            "cpg_state": 8,
-        }
-        n_extra = 28
-        low = np.concatenate([self.observation_space.low, np.full(n_extra, -np.inf, np.float32)])
-        high = np.concatenate([self.observation_space.high, np.full(n_extra, np.inf, np.float32)])
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self._extend_observation({**PROPOSAL_PARTS, **AMPLITUDE_PARTS})
 
     def _get_obs(self) -> NDArray[np.float32]:
         base = super()._get_obs()
