@@ -1,4 +1,4 @@
-"""Residual ids on top of the scripted baseline: ``FrogCrossFoothold-v0``, ``FrogCrossAmplitude-v0``.
+"""Residual ids on the scripted baseline: ``FrogCrossFoothold-v0``, ``FrogCrossAmplitude-v0``.
 
 Both run the paper's controller (:class:`frog_env.controller.ScriptedController`) inside the
 env; the agent only adds a residual. A zero action reproduces the scripted baseline exactly
