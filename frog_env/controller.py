@@ -32,8 +32,8 @@ from frog_env import constants as C
 from frog_env import robot
 from frog_env.amplitude import AmplitudeConfig, Amplitudes, adjust
 from frog_env.control import ControlConfig, InverseDynamics, actuator_command
-from frog_env.cpg import CPG, CPGConfig, normalised, rk4_step
-from frog_env.joint_targets import JointTargetConfig, joint_targets
+from frog_env.cpg import CPG, CPGConfig, gait_offsets, normalised, rk4_step, uniform_phase
+from frog_env.joint_targets import JointTargetConfig, joint_targets, leg_angles
 from frog_env.perception import ForbiddenMap
 from frog_env.planner import Plan, PlannerConfig, blind_plan, plan_period
 
@@ -108,6 +108,46 @@ class ControllerConfig:
     """Extension: a foot on the ground whose realised foothold is within this distance (m) of
     the one planned for it counts as standing on the planned one in k-1_L_i, so placement
     errors below the planner's margin neither accumulate nor trigger posture walks."""
+    phase_lock_gain: float = 0.0
+    """Extension (1/s): explicit phase control. Every leg's time-uniform phase
+    (``cpg.uniform_phase``) is compared with RF's and the current gait's offsets; a leg in
+    stance is slowed down or sped up by ``gain x error`` (cycles/s). The coupling of eqs 1-2
+    alone (K = 0.5) needs 3-4 cycles after a trot <-> walk switch, so the first walk periods
+    ran with overlapping swings. Acting only in stance never moves a swing leg, and in the
+    velocity stance mode the stance hip target does not depend on the phase, so the joint
+    targets stay continuous. 0 disables it (the paper's CPG)."""
+    phase_lock_max: float = 0.5
+    """Largest phase-speed change of a stance leg, as a fraction of its nominal speed."""
+    phase_lock_deadband: float = 0.1
+    """Timing errors (cycles) below this are left to the coupling: with omega_stance !=
+    omega_swing the coupled lock itself sits a few hundredths of a cycle off the offsets."""
+    phase_reset_on_switch: bool = False
+    """Extension: at a gait switch, a leg that has just lifted off but is early in the new
+    pattern is put back at the end of its stance (its foot is still on the ground), so it
+    waits for its turn instead of swinging together with RF."""
+    reach_hold: bool = False
+    """Extension: in walk periods a leg about to lift off whose planned foothold would be
+    further ahead of its hip at touchdown than the hip amplitude can reach
+    (``L sin(theta_max) - reach_margin``) stays in stance (its phase is held just before
+    lift-off) while the trunk advances. Long strides (0.35-0.45 m) from a foot only a few cm
+    behind the hip otherwise hit the amplitude bound and land 8-20 cm short, inside the
+    forbidden zone. RF, whose plan is made at its own lift-off, is put back into stance right
+    after the plan and the period boundary is not re-triggered."""
+    reach_margin: float = 0.03
+    """Margin (m) below the amplitude-bound reach used by ``reach_hold``."""
+    reach_hold_speed: float = 0.12
+    """Smallest commanded trunk speed (m/s) while a leg is held by ``reach_hold``: the
+    trunk must come forward over the held foot (the period's H alone is often ~0.1 m)."""
+    max_reach_hold: float = 1.5
+    """Longest hold (s) of one lift-off by ``reach_hold`` (then the leg swings anyway)."""
+    stance_brake: float = 0.06
+    """Extension (rad): in the velocity stance mode the commanded trunk speed fades to 0 as
+    the most swept-back stance leg comes within this angle of the amplitude bound. The
+    clipped leg otherwise stays put while the trunk keeps moving over it, the feet end up
+    far behind the hips and the robot tips. 0 disables it."""
+    resume_after_stop: bool = True
+    """A stop plan followed by a non-stop plan (the next RF lift-off came before the halt)
+    clears ``stopping``; otherwise the robot walks in place forever."""
 
     def __post_init__(self) -> None:
         if self.mode not in ("planner", "blind"):
@@ -197,6 +237,14 @@ class ScriptedController:
         self.walk_period = False
         self.x_ref = 0.0
         self.v_cmd = 0.0
+        self.vel_stance = np.zeros(C.N_LEGS, dtype=bool)
+        """Legs whose current stance follows the commanded trunk speed (set at touchdown or
+        at a switch into a velocity-stance period; kept until lift-off)."""
+        self.last_q_des = np.asarray(C.NOMINAL_QPOS_JOINTS, dtype=np.float64).copy()
+        self._hold_t = np.zeros(C.N_LEGS)
+        self._had_contact = np.zeros(C.N_LEGS, dtype=bool)
+        self._skip_rf_period = False
+        self._hips = np.asarray(C.HIP_X, dtype=np.float64).copy()
 
     def reset(self, data: mujoco.MjData) -> None:
         """Start of an episode: foot frames at the feet's initial positions."""
@@ -235,8 +283,13 @@ class ScriptedController:
         self._events = (np.zeros(C.N_LEGS, dtype=bool), np.zeros(C.N_LEGS, dtype=bool))
         if self.halted:
             return False
+        self._hips = robot.hip_positions(data, self.ids)[:, 0].copy()
+        hold = self._reach_hold_mask()
+        self.cpg.phase_rate = np.where(hold, 0.0, self._phase_lock())
         self.cpg.step(self.dt, cfg.cpg_substeps)
         self._events = self.cpg.last_events
+        if hold.any():
+            self._clamp_held(hold)
         period = self.cpg.cfg.period
         if not self.stopping:
             self.x_ref += self.H_plan / period * self.dt
@@ -245,7 +298,16 @@ class ScriptedController:
         )
         v = self.H_plan / period + cfg.body_gain * lag
         self.v_cmd = 0.0 if self.stopping else float(np.clip(v, 0.0, cfg.max_body_speed))
-        if self._events[1][RF]:
+        if not self.stopping and np.any(self._hold_t > 0.0):
+            self.v_cmd = max(self.v_cmd, cfg.reach_hold_speed)
+        if cfg.stance_brake > 0.0:
+            sweeping = self.vel_stance & (self.cpg.state[:, 1] >= 0.0)
+            if sweeping.any():
+                room = float(np.min(self.stance_angle[sweeping])) + cfg.amplitude.max_amplitude
+                self.v_cmd *= float(np.clip(room / cfg.stance_brake, 0.0, 1.0))
+        if self._events[1][RF] and self._skip_rf_period:
+            self._skip_rf_period = False
+        elif self._events[1][RF]:
             self._propose(data, fmap)
             return True
         return False
@@ -262,7 +324,7 @@ class ScriptedController:
             if self.stopping:
                 self._stop_swings[i] = True
         self._swing_t += self.dt
-        if self._velocity_stance():
+        if self.vel_stance.any():
             self._data = data
             self._sweep_stances()
         self._retarget_swings(data)
@@ -333,6 +395,9 @@ class ScriptedController:
             self.stopping = True
             steps = np.zeros(C.N_LEGS)
         else:
+            if self.stopping and self.cfg.resume_after_stop:
+                self.stopping = False
+                self._stop_swings[:] = False
             res = np.zeros(C.N_LEGS) if residual is None else np.asarray(residual, dtype=np.float64)
             steps = np.asarray(plan.steps, dtype=np.float64) + res
         self.plan_count += 1
@@ -372,7 +437,111 @@ class ScriptedController:
         if gait != self.cpg.gait:
             self.cpg.set_gait(gait)
             self.cpg.set_config(self.cfg.walk if gait == "walk" else self.cfg.trot)
+            if self.cfg.phase_reset_on_switch:
+                self._reset_early_swings()
+        if self.walk_period and self.cfg.reach_hold and not self.stopping:
+            self._hold_rf_for_reach()
+        if self._velocity_stance():
+            # Legs already in stance switch to the velocity sweep from the angle they are
+            # commanded at now (continuous targets).
+            stance = self.cpg.state[:, 1] >= 0.0
+            new = stance & ~self.vel_stance
+            if new.any():
+                self.stance_angle = np.where(new, leg_angles(self.last_q_des), self.stance_angle)
+                self.vel_stance |= new
         return steps
+
+    def _phase_errors(self) -> FloatArray:
+        """Timing error (cycles, [-0.5, 0.5)) of each leg against RF in the current gait."""
+        cpg = self.cpg
+        psi = uniform_phase(cpg.phases(), cpg.cfg.duty_factor)
+        o = np.asarray(gait_offsets(cpg.gait))
+        e = psi - psi[RF] + (o - o[RF])
+        return np.mod(e + 0.5, 1.0) - 0.5
+
+    def _phase_lock(self) -> FloatArray:
+        """Extra phase speed (rad/s) of each leg: the explicit phase control (see config)."""
+        cfg = self.cfg
+        if cfg.phase_lock_gain <= 0.0:
+            return np.zeros(C.N_LEGS)
+        e = self._phase_errors()
+        period, duty = self.cpg.cfg.period, self.cpg.cfg.duty_factor
+        lim = cfg.phase_lock_max / period
+        e = np.sign(e) * np.maximum(np.abs(e) - cfg.phase_lock_deadband, 0.0)
+        corr = -np.clip(cfg.phase_lock_gain * e, -lim, lim)  # cycles/s
+        stance = self.cpg.state[:, 1] >= 0.0
+        return np.where(stance, corr * np.pi / duty, 0.0)
+
+    def _reach_deficit(self) -> FloatArray:
+        """How far (m) each leg's planned foothold lies beyond the reach at touchdown."""
+        L = self.cfg.amplitude.leg_length
+        reach = L * np.sin(self.cfg.amplitude.max_amplitude) - self.cfg.reach_margin
+        t_swing = np.pi / self.cpg.cfg.omega_swing
+        hip_td = self._hips + max(self.v_cmd, 0.0) * t_swing
+        return self.planned_footholds - hip_td - reach
+
+    def _reach_hold_mask(self) -> NDArray[np.bool_]:
+        """Stance legs held before lift-off this control step (``reach_hold``)."""
+        in_stance = self.cpg.state[:, 1] >= 0.0
+        self._hold_t = np.where(in_stance, self._hold_t, 0.0)
+        if not (self.cfg.reach_hold and self.walk_period) or self.stopping:
+            self._hold_t[:] = 0.0
+            return np.zeros(C.N_LEGS, dtype=bool)
+        phi = self.cpg.phases()
+        near = in_stance & (phi > np.pi - 0.6) & (phi < np.pi)
+        near[RF] = near[RF] and self._hold_t[RF] > 0.0  # RF: only a hold begun in commit
+        hold = near & (self._reach_deficit() > 0.0) & (self._hold_t < self.cfg.max_reach_hold)
+        self._hold_t = np.where(hold, self._hold_t + self.dt, self._hold_t)
+        return hold
+
+    def _clamp_held(self, hold: NDArray[np.bool_]) -> None:
+        """Keep held legs at most at phase pi - 0.4 (still stance, before lift-off)."""
+        phi = self.cpg.phases()
+        y = self.cpg.state[:, 1]
+        late = hold & ((phi > np.pi - 0.4) | (y < 0.0))
+        if not late.any():
+            return
+        r = np.hypot(self.cpg.state[:, 0], self.cpg.state[:, 1])
+        back = np.column_stack([r * np.cos(np.pi - 0.4), r * np.sin(np.pi - 0.4)])
+        self.cpg.state = np.where(late[:, None], back, self.cpg.state)
+        stance_started, swing_started = self._events
+        self._events = (stance_started, swing_started & ~late)
+
+    def _hold_rf_for_reach(self) -> None:
+        """RF's walk foothold is only known at its lift-off: if out of reach, put RF back at
+        the end of its stance (``reach_hold``); its next lift-off does not start a period."""
+        if self._reach_deficit()[RF] <= 0.0:
+            return
+        phi = np.pi - 0.4
+        r = float(np.hypot(*self.cpg.state[RF]))
+        self.cpg.state = self.cpg.state.copy()
+        self.cpg.state[RF] = (r * np.cos(phi), r * np.sin(phi))
+        stance_started, swing_started = self._events
+        swing_started = swing_started.copy()
+        swing_started[RF] = False
+        self._events = (stance_started, swing_started)
+        self.stance_angle[RF] = leg_angles(self.last_q_des)[RF]
+        self.vel_stance[RF] = True
+        self._hold_t[RF] = self.dt
+        self._skip_rf_period = True
+
+    def _reset_early_swings(self) -> None:
+        """At a gait switch: legs that have just lifted off and are early in the new gait go
+        back to the end of their stance (see ``phase_reset_on_switch``)."""
+        e = self._phase_errors()
+        _, swing_started = self._events
+        y = self.cpg.state[:, 1]
+        back = (y < 0.0) & (y > -0.3) & (e > 0.05) & (np.arange(C.N_LEGS) != RF)
+        if not back.any():
+            return
+        phi = np.where(back, np.pi - 0.02, self.cpg.phases())
+        r = np.hypot(self.cpg.state[:, 0], self.cpg.state[:, 1])
+        fixed = np.column_stack([r * np.cos(phi), r * np.sin(phi)])
+        self.cpg.state = np.where(back[:, None], fixed, self.cpg.state)
+        self._events = (self._events[0], swing_started & ~back)
+        # Their stance continues in the velocity sweep from the angle commanded now.
+        self.stance_angle = np.where(back, leg_angles(self.last_q_des), self.stance_angle)
+        self.vel_stance |= back
 
     def _plan_amplitudes(self, steps: FloatArray) -> None:
         """Eqs 6-7 (+ the H rules and eq. 8's u) for this period, in the hip frame.
@@ -435,7 +604,8 @@ class ScriptedController:
         heading correction, so all stance legs sweep at the commanded trunk speed.
         """
         tm = self.amps.theta_minus.copy()
-        if not self._velocity_stance():
+        self.vel_stance[i] = self._velocity_stance()
+        if not self.vel_stance[i]:
             tm[i] = self.planned.theta_minus[i]
         else:
             L = self.cfg.amplitude.leg_length
@@ -452,9 +622,14 @@ class ScriptedController:
         the integral of v_cmd over the stance)."""
         cfg = self.cfg.amplitude
         L = cfg.leg_length
-        stance = (self.cpg.state[:, 1] >= 0.0) & (
-            robot.foot_forces(self._data, self.ids) > CONTACT_FORCE
-        )
+        in_stance = self.cpg.state[:, 1] >= 0.0
+        self.vel_stance &= in_stance
+        loaded = robot.foot_forces(self._data, self.ids) > CONTACT_FORCE
+        self._had_contact = (self._had_contact | loaded) & in_stance
+        # Before its first contact the foot keeps its landing angle (it comes down where the
+        # swing put it); after that it sweeps even when briefly unloaded, so a foot that
+        # bounces stays where it is on the ground instead of travelling with the trunk.
+        stance = in_stance & self.vel_stance & self._had_contact
         t_stance = np.pi / self.cpg.cfg.omega_stance
         speed = self.v_cmd + (0.0 if self.stopping else self.steer / t_stance)
         offset = L * np.sin(self.stance_angle) - np.maximum(speed, 0.0) * self.dt
@@ -524,13 +699,13 @@ class ScriptedController:
 
     def _stance_angles(self, ahead: int) -> FloatArray | None:
         """Stance leg angles now (ahead=0) or one control step later (ahead=1)."""
-        if not self._velocity_stance():
+        if not self.vel_stance.any():
             return None
         if ahead == 0:
-            return self.stance_angle
+            return np.where(self.vel_stance, self.stance_angle, np.nan)
         L = self.cfg.amplitude.leg_length
         nxt = np.sin(self.stance_angle) - max(self.v_cmd, 0.0) * self.dt / L
-        return np.arcsin(np.clip(nxt, -1.0, 1.0))
+        return np.where(self.vel_stance, np.arcsin(np.clip(nxt, -1.0, 1.0)), np.nan)
 
     def _used_amplitudes(self) -> Amplitudes:
         """The amplitudes plus the residual of ``FrogCrossAmplitude-v0`` (floored at 0)."""

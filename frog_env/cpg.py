@@ -219,6 +219,29 @@ def normalised(state: ArrayLike) -> FloatArray:
     return s / np.where(r > 0.0, r, 1.0)[:, None]
 
 
+def rotate(state: ArrayLike, angle: ArrayLike) -> FloatArray:
+    """Each oscillator's state rotated counter-clockwise by ``angle[i]`` (rad), shape (4, 2)."""
+    s = np.asarray(state, dtype=np.float64)
+    a = np.asarray(angle, dtype=np.float64)
+    c, sn = np.cos(a), np.sin(a)
+    return np.column_stack([c * s[:, 0] - sn * s[:, 1], sn * s[:, 0] + c * s[:, 1]])
+
+
+def uniform_phase(phi: ArrayLike, duty_factor: float) -> FloatArray:
+    """Phase in cycles [0, 1) that grows linearly in time on the eq. 4 limit cycle.
+
+    Stance (phi in [0, pi)) takes the fraction ``duty_factor`` of the cycle, swing the rest,
+    so ``uniform_phase`` differences are time offsets in periods, the quantity the gait
+    offsets of :data:`GAIT_OFFSETS` prescribe.
+    """
+    p = np.mod(np.asarray(phi, dtype=np.float64), 2.0 * np.pi)
+    return np.where(
+        p < np.pi,
+        duty_factor * p / np.pi,
+        duty_factor + (1.0 - duty_factor) * (p - np.pi) / np.pi,
+    )
+
+
 def locked_radius(cfg: CPGConfig, n_legs: int = N_LEGS) -> float:
     """Radius sqrt(mu + (n-1) K / alpha) of the limit cycle at a perfect phase lock."""
     return math.sqrt(cfg.mu + (n_legs - 1) * cfg.coupling / cfg.alpha)
@@ -251,6 +274,9 @@ class CPG:
         self.theta: FloatArray = phase_differences(gait_offsets(gait))
         self.state: FloatArray = limit_cycle_state(gait_offsets(gait), phase0)
         self.time: float = 0.0
+        self.phase_rate: FloatArray = np.zeros(N_LEGS)
+        """Extra phase velocity (rad/s) per leg, added as a rotation of the state in every
+        substep (extension: explicit phase control at gait switches; 0 = the paper's CPG)."""
         none = np.zeros(N_LEGS, dtype=bool)
         self.last_events: tuple[BoolArray, BoolArray] = (none, none.copy())
 
@@ -278,6 +304,8 @@ class CPG:
         h = dt / substeps
         for _ in range(substeps):
             new = rk4_step(self.state, self.theta, self.cfg, h)
+            if np.any(self.phase_rate != 0.0):
+                new = rotate(new, self.phase_rate * h)
             st, sw = crossings(self.state, new)
             stance |= st
             swing |= sw

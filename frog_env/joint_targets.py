@@ -119,8 +119,10 @@ def joint_targets(
         affine = start * 0.5 * (1.0 + xl) - amps.theta_minus * 0.5 * (1.0 - xl)
         leg = np.where(s[:, 1] >= 0.0, affine, leg)
     if stance_angle is not None:
-        # Controller-integrated stance leg angles (the "velocity" stance mode).
-        leg = np.where(s[:, 1] >= 0.0, np.asarray(stance_angle, dtype=np.float64), leg)
+        # Controller-integrated stance leg angles (the "velocity" stance mode); NaN entries
+        # keep the phase-driven stance profile for that leg.
+        sa = np.asarray(stance_angle, dtype=np.float64)
+        leg = np.where((s[:, 1] >= 0.0) & np.isfinite(sa), sa, leg)
     base = level_knee(leg, cfg) if cfg.level_hips else cfg.knee_stance
     knee = base + scale * (knee_angle(s[:, 1], cfg) - cfg.knee_stance)
     return joints_from_leg(leg, knee)
