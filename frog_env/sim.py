@@ -38,6 +38,8 @@ from frog_env.terrain import Layout
 
 FloatArray = NDArray[np.float64]
 
+DEFAULT_FRAME_SKIP = 8
+"""Physics steps per control step: 8 x 0.0025 s = 0.02 s (docs/physics.md)."""
 CONTACT_THRESHOLD = 5.0
 """Touch sensor force (N) above which a foot counts as on the ground."""
 SETTLE_TIME = 1.0
@@ -118,7 +120,9 @@ class FrogSim:
     (:meth:`_bind`), so a step allocates little; pickling drops and rebuilds them.
     """
 
-    def __init__(self, xml_file: str | os.PathLike[str] = DEFAULT_XML, frame_skip: int = 10):
+    def __init__(
+        self, xml_file: str | os.PathLike[str] = DEFAULT_XML, frame_skip: int = DEFAULT_FRAME_SKIP
+    ):
         if (
             isinstance(frame_skip, bool)
             or not isinstance(frame_skip, int | np.integer)

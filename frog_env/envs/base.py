@@ -27,7 +27,7 @@ from frog_env import constants as C
 from frog_env import observation, rewards
 from frog_env.perception import ForbiddenMap, Perception, PerceptionConfig
 from frog_env.scene import DEFAULT_XML
-from frog_env.sim import CONTACT_THRESHOLD, FrogSim, Touchdown, as_index
+from frog_env.sim import CONTACT_THRESHOLD, DEFAULT_FRAME_SKIP, FrogSim, Touchdown, as_index
 from frog_env.terrain import Layout, TerrainConfig, generate_layout, load_layout
 
 DEFAULT_CAMERA = {"distance": 4.0, "elevation": -25.0, "azimuth": 120.0, "lookat": [0.0, 0.0, 0.5]}
@@ -111,7 +111,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def __init__(
         self,
         xml_file: str | os.PathLike[str] = DEFAULT_XML,
-        frame_skip: int = 8,
+        frame_skip: int = DEFAULT_FRAME_SKIP,
         terrain: TerrainConfig | Mapping[str, Any] | None = None,
         perception: PerceptionConfig | Mapping[str, Any] | None = None,
         forward_reward_weight: float = 1.0,
