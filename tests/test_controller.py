@@ -1,0 +1,108 @@
+"""The scripted controller: joint-target mapping, planning from reality, short physics runs."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import frog_env  # noqa: F401
+from frog_env import constants as C
+from frog_env.amplitude import AmplitudeConfig, Amplitudes
+from frog_env.controller import ControllerConfig
+from frog_env.joint_targets import JointTargetConfig, joint_targets, leg_angles
+from frog_env.terrain import Layout, Obstacle
+
+
+def test_knee_flexes_only_in_swing_and_hip_keeps_the_leg_angle() -> None:
+    cfg = JointTargetConfig(level_hips=False)
+    amps = Amplitudes(np.full(4, 0.1), np.full(4, 0.1))
+    stance = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, 1.0]])
+    swing = np.array([[0.0, -1.0]] * 4)
+    q_st = joint_targets(stance, amps, AmplitudeConfig(), cfg)
+    q_sw = joint_targets(swing, amps, AmplitudeConfig(), cfg)
+    assert np.allclose(q_st[1::2], cfg.knee_stance)
+    assert np.allclose(q_sw[1::2], cfg.knee_stance + cfg.knee_lift)
+    assert np.allclose(q_st[0::2] - q_st[1::2] / 2, leg_angles(q_st))
+    assert leg_angles(q_st)[0] == pytest.approx(0.1, abs=1e-6)  # x = +1: forward amplitude
+
+
+def run(env_id: str, layout: Layout, max_steps: int, **kwargs: object) -> tuple:
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0, options={"layout": layout})
+    info: dict = {}
+    terminated = truncated = False
+    for _ in range(max_steps):
+        _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
+        if terminated or truncated:
+            break
+    return env.unwrapped, info, terminated
+
+
+def test_flat_ground_trots_after_the_first_period_and_lands_on_its_footholds() -> None:
+    u, info, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 40)
+    gaits = [p.gait for p in u.controller.periods]
+    assert set(gaits[1:]) == {"trot"}
+    assert info["goal_reached"] and not info["fell"]
+    err = np.abs([f.error for f in u.controller.footholds[4:]])
+    assert err.mean() < 0.03
+
+
+def test_plans_start_from_realised_footholds() -> None:
+    """k-1_L_i is where the feet are (within the progress tolerance), not the plan."""
+    u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 5)
+    ctl = u.controller
+    feet = u.data.site_xpos[u.sim.ids.foot_sites][:, 0]
+    progress = ctl._progress(u.data)
+    on_ground = ctl.cpg.state[:, 1] >= 0
+    where = ctl.origins + progress
+    assert np.all(np.abs(where[on_ground] - feet[on_ground]) <= ctl.cfg.progress_tolerance + 1e-9)
+
+
+def test_impassable_strip_makes_the_robot_stop_before_it() -> None:
+    layout = Layout(6.0, "mark", (Obstacle(2.0, 2.7, -0.8, 0.8),))
+    u, info, terminated = run("frog_env/FrogCrossFoothold-v0", layout, 80)
+    assert terminated and info["stopped"], info
+    assert u.violations == 0 and not info["fell"]
+    feet = u.data.site_xpos[u.sim.ids.foot_sites][:, 0]
+    assert np.all(feet < 2.0)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known open problem (issue 3): long walk strides land short of the far edge, "
+    "so the baseline still puts a foot in the zone; remove this mark when it crosses",
+)
+def test_baseline_crosses_a_simple_layout() -> None:
+    layout = Layout(4.0, "mark", (Obstacle(1.9, 2.05, 0.1, 0.5),))
+    u, info, _ = run("frog_env/FrogCrossFoothold-v0", layout, 80)
+    assert info["goal_reached"], info
+    assert u.violations == 0 and not info["fell"]
+    assert "walk" in [p.gait for p in u.controller.periods]
+
+
+def test_blind_mode_never_walks() -> None:
+    u, _, _ = run(
+        "frog_env/FrogCrossFoothold-v0", Layout(2.5, "mark", ()), 20, planner_mode="blind"
+    )
+    assert {p.gait for p in u.controller.periods} == {"trot"}
+    with pytest.raises(ValueError, match="planner_mode"):
+        gym.make("frog_env/FrogCrossFoothold-v0", planner_mode="nope")
+
+
+def test_controller_config_rejects_bad_values() -> None:
+    with pytest.raises(ValueError, match="heading_gain"):
+        ControllerConfig(heading_gain=float("nan"))
+    with pytest.raises(ValueError, match="mode"):
+        ControllerConfig(mode="teleport")  # type: ignore[arg-type]
+
+
+def test_legs_in_stance_share_the_trunk_weight() -> None:
+    """The stance sub-model's knee torques carry the trunk: they grow with the load share."""
+    u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(2.0, "mark", ()), 2)
+    ctl = u.controller
+    stance = np.ones(C.N_LEGS, dtype=bool)
+    tau4 = ctl.id_model.torques(u.data, np.zeros(8), stance)
+    two = np.array([True, False, False, True])
+    tau2 = ctl.id_model.torques(u.data, np.zeros(8), two)
+    assert abs(tau2[1]) > 1.5 * abs(tau4[1])
