@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from frog_env import intervals
-from frog_env.constants import HEAD_CAMERA_FOVY_DEG, TRACK_Y
+from frog_env.constants import HEAD_CAMERA_FOVY_DEG, HIP_X, TRACK_Y
 from frog_env.intervals import FloatArray
 from frog_env.terrain import HALF_WIDTH, Layout, Obstacle, as_generator, forbidden_intervals
 
@@ -80,6 +80,10 @@ class PerceptionConfig:
     in (0, 180)."""
     max_range: float = 3.0
     """Farthest mapped ground distance ahead of the camera (m), > 0."""
+    follow_robot: bool = True
+    """Place the two foot tracks at the trunk's current y +- 0.30 m (the feet move with the
+    trunk when it drifts sideways) and widen them by ``0.45 |sin(yaw)|`` so both feet of a
+    side stay inside when the trunk yaws. False: tracks fixed at ``track_y``."""
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
@@ -177,7 +181,8 @@ class Perception:
     """Builds the :class:`ForbiddenMap` the planner reads, one :meth:`update` per planning step.
 
     ``rng`` (the env's generator) draws the per-episode boundary noise at construction and at
-    every :meth:`reset`. Tracks stay at ``track_y`` (m, world; default ``TRACK_Y``).
+    every :meth:`reset`. Tracks start at ``track_y`` (m, world; default ``TRACK_Y``) and, with
+    ``follow_robot``, move with the trunk at every :meth:`update`.
 
     Camera model: the camera sits ``camera_x`` ahead of the trunk centre; the ground it sees
     is ``x - x_cam`` in ``[d_near, d_far]`` (``PerceptionConfig.footprint``) and
@@ -197,7 +202,8 @@ class Perception:
     ) -> None:
         self._config = config if config is not None else PerceptionConfig()
         self._rng = as_generator(rng)
-        self._track_y = (_finite("track_y[0]", track_y[0]), _finite("track_y[1]", track_y[1]))
+        self._track_y0 = (_finite("track_y[0]", track_y[0]), _finite("track_y[1]", track_y[1]))
+        self._track_y = self._track_y0
         self._layout = layout
         self.reset()
 
@@ -221,27 +227,37 @@ class Perception:
         if layout is not None:
             self._layout = layout
         self._edges = _noisy_edges(self._layout.obstacles, self._config.boundary_noise, self._rng)
+        self._track_y = self._track_y0
+        self._half_width = self._config.half_width
         if self._config.model == "perfect":
-            tracks = forbidden_intervals(self.obstacles, self._track_y, self._config.half_width)
+            tracks = forbidden_intervals(self.obstacles, self._track_y, self._half_width)
             self._map = ForbiddenMap(tracks)
         else:
             self._map = ForbiddenMap.empty()
         return self._map
 
     def update(self, trunk_x: float, trunk_y: float = 0.0, yaw: float = 0.0) -> ForbiddenMap:
-        """The map after observing from trunk centre ``(trunk_x, trunk_y)`` (m); ``yaw``
-        (rad) is accepted but ignored."""
+        """The map after observing from trunk centre ``(trunk_x, trunk_y)`` (m) with heading
+        ``yaw`` (rad); with ``follow_robot`` the tracks move with the trunk."""
         x, y = _finite("trunk_x", trunk_x), _finite("trunk_y", trunk_y)
-        _finite("yaw", yaw)
-        if self._config.model == "camera":
+        yaw = _finite("yaw", yaw)
+        cfg = self._config
+        if cfg.follow_robot:
+            self._track_y = (y + self._track_y0[0], y + self._track_y0[1])
+            self._half_width = cfg.half_width + HIP_X[0] * abs(math.sin(yaw))
+        if cfg.model == "camera":
             left, right = (np.vstack([self._map.tracks[k], self._seen(x, y, k)]) for k in (0, 1))
             self._map = ForbiddenMap((left, right))
+        elif cfg.follow_robot:
+            self._map = ForbiddenMap(
+                forbidden_intervals(self.obstacles, self._track_y, self._half_width)
+            )
         return self._map
 
     def _seen(self, trunk_x: float, trunk_y: float, track: int) -> FloatArray:
         """x-pieces (n, 2) of obstacles on ``track`` inside the current camera footprint."""
         cfg, e = self._config, self._edges
-        ty, hw = self._track_y[track], cfg.half_width
+        ty, hw = self._track_y[track], self._half_width
         on_track = (e[:, 2] < ty + hw) & (e[:, 3] > ty - hw)
         y_lo, y_hi = np.maximum(e[:, 2], ty - hw), np.minimum(e[:, 3], ty + hw)
         lateral = np.maximum.reduce([np.zeros(len(e)), y_lo - trunk_y, trunk_y - y_hi])

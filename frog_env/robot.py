@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -78,6 +79,12 @@ def yaw_pitch_roll(quat: FloatArray) -> tuple[float, float, float]:
     pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
     roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     return float(yaw), float(pitch), float(roll)
+
+
+def yaw_of(quat: FloatArray) -> float:
+    """Heading (rad) of a (w, x, y, z) quaternion: the Z-Y-X yaw angle."""
+    w, x, y, z = (float(v) for v in quat)
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def tilt(quat: FloatArray) -> float:

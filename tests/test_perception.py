@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -40,9 +41,21 @@ def test_perfect_map_equals_track_intervals(seed: int) -> None:
     p = Perception(layout, PerceptionConfig(), np.random.default_rng(seed))
     expected = ForbiddenMap(track_intervals(layout))
     assert p.map == expected
-    assert p.update(3.0, 0.1, 0.2) == expected
-    for got, want in zip(p.map.tracks, track_intervals(layout), strict=True):
+    assert p.update(3.0, 0.0, 0.0) == expected
+    fixed = Perception(layout, PerceptionConfig(follow_robot=False), np.random.default_rng(seed))
+    assert fixed.update(3.0, 0.1, 0.2) == expected
+    for got, want in zip(fixed.map.tracks, track_intervals(layout), strict=True):
         np.testing.assert_array_equal(got, want)
+
+
+@SETTINGS
+@given(seeds, st.floats(-0.3, 0.3), st.floats(-0.3, 0.3))
+def test_perfect_map_tracks_follow_the_trunk(seed: int, dy: float, yaw: float) -> None:
+    layout = generate_layout(DENSE, seed)
+    p = Perception(layout, PerceptionConfig(), np.random.default_rng(seed))
+    widened = 0.05 + 0.45 * abs(np.sin(yaw))
+    expected = ForbiddenMap(track_intervals(layout, (0.3 + dy, -0.3 + dy), widened))
+    assert p.update(2.0, dy, yaw) == expected
 
 
 @SETTINGS
@@ -144,7 +157,8 @@ def test_camera_lateral_footprint_follows_trunk_y() -> None:
     ob = Obstacle(0.9, 0.92, 0.2, 0.5)
     centred = Perception(lay(ob), CAMERA, np.random.default_rng(0)).update(0.0)
     assert centred == ForbiddenMap.empty()
-    shifted = Perception(lay(ob), CAMERA, np.random.default_rng(0)).update(0.0, trunk_y=0.3)
+    fixed_tracks = dataclasses.replace(CAMERA, follow_robot=False)
+    shifted = Perception(lay(ob), fixed_tracks, np.random.default_rng(0)).update(0.0, trunk_y=0.3)
     np.testing.assert_allclose(shifted.tracks[0], [[0.9, 0.92]])
 
 

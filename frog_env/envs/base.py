@@ -24,7 +24,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from frog_env import constants as C
-from frog_env import observation, rewards
+from frog_env import observation, rewards, robot
 from frog_env.perception import ForbiddenMap, Perception, PerceptionConfig
 from frog_env.scene import DEFAULT_XML
 from frog_env.sim import CONTACT_THRESHOLD, DEFAULT_FRAME_SKIP, FrogSim, Touchdown, as_index
@@ -263,7 +263,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.sim.reset(self.np_random, self.reset_noise_scale)
         qpos = self.data.qpos
         self.perception = Perception(layout, self.perception_config, self.np_random)
-        self.perception.update(float(qpos[0]), float(qpos[1]))
+        self.perception.update(float(qpos[0]), float(qpos[1]), robot.yaw_of(qpos[3:7]))
         self._violations = 0
         self._goal_x = layout.goal_x
         self._dt = self.sim.dt
@@ -331,7 +331,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             obs = self._last_obs.copy()
         else:
             if self._camera and self.update_perception_each_step and self.perception is not None:
-                self.perception.update(x_now, float(qpos[1]))
+                self.perception.update(x_now, float(qpos[1]), robot.yaw_of(qpos[3:7]))
             obs = self._get_obs()
         info = self._info(terms)
         if extra_info:
@@ -362,9 +362,10 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if acc.diverged:
             x, y, vx, yaw = self._last_kin
         else:
-            x, y, _, qw, qx, qy, qz = views["qpos"][0:7].tolist()
+            qpos = views["qpos"]
+            x, y = float(qpos[0]), float(qpos[1])
             vx = float(views["qvel"][0])
-            yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+            yaw = robot.yaw_of(qpos[3:7])
             self._last_kin = (x, y, vx, yaw)
         info: dict[str, Any] = {
             "x_position": x,

@@ -15,6 +15,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from frog_env import constants as C
+from frog_env import robot
 from frog_env.controller import ControllerConfig, ScriptedController
 from frog_env.envs.base import FrogBaseEnv
 from frog_env.envs.frog_cross_v0 import check_action
@@ -127,7 +128,8 @@ class _ScriptedEnv(FrogBaseEnv):
 
     def _update_map(self) -> None:
         assert self.perception is not None
-        self.perception.update(float(self.data.qpos[0]), float(self.data.qpos[1]))
+        qpos = self.data.qpos
+        self.perception.update(float(qpos[0]), float(qpos[1]), robot.yaw_of(qpos[3:7]))
 
     def _extra_info(self) -> dict[str, Any]:
         ctl = self.controller
