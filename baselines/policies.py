@@ -159,6 +159,14 @@ def _read_run_config(model_path: Path) -> dict[str, Any]:
     return cfg
 
 
+def _describe(space: Any) -> str:
+    """A short description of a space: ``Box(103,) float32`` rather than its bounds."""
+    shape, dtype = getattr(space, "shape", None), getattr(space, "dtype", None)
+    if shape is not None and dtype is not None:
+        return f"{type(space).__name__}{tuple(shape)} {dtype}"
+    return str(space)
+
+
 def _spaces_match(a: Any, b: Any) -> bool:
     try:
         return bool(a == b)
@@ -210,8 +218,12 @@ def load_sb3(path: str | Path, name: str | None = None) -> SB3Policy:
         for kind in ("observation_space", "action_space"):
             ours, theirs = getattr(env, kind), getattr(model, kind)
             if not _spaces_match(ours, theirs):
+                a, b = _describe(theirs), _describe(ours)
+                if a == b:  # same shape and dtype: the bounds differ, show them
+                    a, b = str(theirs), str(ours)
                 raise PolicyLoadError(
-                    f"{model_path}: the model's {kind} {theirs} does not match {env_id}'s {ours}"
+                    f"{model_path}: the model's {kind} {a} does not match {env_id}'s {b} "
+                    f"(env_id from {model_path.parent / RUN_CONFIG})"
                 )
         vecnorm = _load_vecnormalize(vn_path, env) if cfg["normalize"] else None
     finally:

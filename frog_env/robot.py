@@ -81,9 +81,9 @@ def yaw_pitch_roll(quat: FloatArray) -> tuple[float, float, float]:
     return float(yaw), float(pitch), float(roll)
 
 
-def yaw_of(quat: FloatArray) -> float:
+def yaw_of(quat: FloatArray | list[float]) -> float:
     """Heading (rad) of a (w, x, y, z) quaternion: the Z-Y-X yaw angle."""
-    w, x, y, z = (float(v) for v in quat)
+    w, x, y, z = quat.tolist() if isinstance(quat, np.ndarray) else quat
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 

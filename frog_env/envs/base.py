@@ -362,10 +362,9 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if acc.diverged:
             x, y, vx, yaw = self._last_kin
         else:
-            qpos = views["qpos"]
-            x, y = float(qpos[0]), float(qpos[1])
+            x, y, _, *quat = views["qpos"][0:7].tolist()
             vx = float(views["qvel"][0])
-            yaw = robot.yaw_of(qpos[3:7])
+            yaw = robot.yaw_of(quat)
             self._last_kin = (x, y, vx, yaw)
         info: dict[str, Any] = {
             "x_position": x,

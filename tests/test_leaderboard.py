@@ -1,0 +1,145 @@
+"""Tests of baselines/leaderboard.py: statistics, entries, and a tiny run end to end."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from baselines import leaderboard as lb  # noqa: E402
+
+ENTRIES = ["scripted", "blind", "random", "ppo_foothold", "ppo_amplitude", "ppo_scratch"]
+FIGURE_KEYS = {"mean", "ci95", "per_seed", "spread", "n_seeds", "n_episodes", "aggregate"}
+
+
+# --------------------------------------------------------------------------- statistics
+
+
+def test_iqm() -> None:
+    assert lb.iqm([5.0]) == 5.0
+    assert lb.iqm([1.0, 3.0]) == pytest.approx(2.0)
+    assert lb.iqm([0.0, 1.0, 10.0]) == pytest.approx((0 + 4 * 1 + 10) / 6)
+    assert lb.iqm([100.0, 1.0, 2.0, -50.0]) == pytest.approx(1.5)  # middle two
+    assert lb.iqm(np.arange(8.0)) == pytest.approx(3.5)
+    assert lb.iqm([1.0, math.nan, 3.0]) == pytest.approx(2.0)
+    assert math.isnan(lb.iqm([]))
+    rows = np.array([[0.0, 1.0, 10.0], [3.0, 2.0, 1.0]])
+    np.testing.assert_allclose(lb._iqm_rows(rows), [lb.iqm(r) for r in rows])
+
+
+def test_aggregate_single_and_several_seeds() -> None:
+    one = lb.aggregate([[0.0, 1.0, 1.0, 0.0]])
+    assert one["aggregate"] == "mean" and one["mean"] == pytest.approx(0.5)
+    assert 0.0 <= one["ci95"][0] < 0.5 < one["ci95"][1] <= 1.0
+    assert one["n_episodes"] == 4 and one["n_seeds"] == 1
+    seeds = [[0.0, 0.2], [0.5, 0.5, 0.7], [1.0, 0.8]]
+    many = lb.aggregate(seeds)
+    means = [0.1, 0.5666666666666667, 0.9]
+    np.testing.assert_allclose(many["per_seed"], means)
+    assert many["aggregate"] == "iqm" and many["mean"] == pytest.approx(lb.iqm(means))
+    assert many["spread"] == pytest.approx([0.1, 0.9])
+    lo, hi = many["ci95"]
+    assert lo <= many["mean"] <= hi and lo >= 0.0 and hi <= 1.0
+    assert lb.aggregate(seeds) == many  # seeded bootstrap: reproducible
+    empty = lb.aggregate([[math.nan], [math.nan]])
+    assert math.isnan(empty["mean"]) and empty["n_seeds"] == 0
+
+
+def test_entry_parsing_and_bad_entries(capsys: pytest.CaptureFixture[str]) -> None:
+    assert lb.parse_entry("mine=runs/a/model.zip") == ("mine", "runs/a/model.zip")
+    assert lb.parse_entry("x=pkg.mod:Cls") == ("x", "pkg.mod:Cls")
+    for bad in ("mine", "=a.zip", "mine="):
+        with pytest.raises(ValueError, match="NAME=SPEC"):
+            lb.parse_entry(bad)
+    with pytest.raises(SystemExit):
+        lb.main(["--entry", "mine=nowhere/model.zip"])
+    assert "nowhere/model.zip: model file not found" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        lb.main(["--entry", "scripted=blind"])
+    assert "builtin entry" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        lb.main(["--only", "nope"])
+
+
+# --------------------------------------------------------------------------- end to end
+
+
+@pytest.fixture(scope="module")
+def tiny_board(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, str]:
+    base = tmp_path_factory.mktemp("leaderboard")
+    runs, out = base / "runs", base / "out"
+    cmd = [
+        sys.executable, "-m", "baselines.leaderboard", "--config", "small", "--timesteps", "64",
+        "--runs-dir", str(runs), "--out-dir", str(out), "--no-progress",
+    ]  # fmt: skip
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return runs, out, proc.stdout
+
+
+def test_tiny_leaderboard_outputs(tiny_board: tuple[Path, Path, str]) -> None:
+    runs, out, _ = tiny_board
+    board = json.loads((out / "leaderboard.json").read_text())
+    assert set(board) == {"config", "entries"}
+    cfg = board["config"]
+    assert cfg["suites"] == ["flat", "sparse"] and cfg["episodes"] == 1
+    assert cfg["split"] == "test" and cfg["train_seeds"] == [0] and cfg["timesteps"] == 64
+    assert cfg["command"].startswith("python -m baselines.leaderboard --config small")
+    assert {"created", "machine", "versions", "ci_method", "wall_time_s"} <= set(cfg)
+    assert list(board["entries"]) == ENTRIES
+    for name, entry in board["entries"].items():
+        assert {"kind", "env_id", "policies", "n_seeds", "aggregate", "suites"} <= set(entry)
+        assert list(entry["suites"]) == ["flat", "sparse"], name
+        for suite, figs in entry["suites"].items():
+            for fig, *_ in lb.FIGURES:
+                assert FIGURE_KEYS <= set(figs[fig]), (name, suite, fig)
+                assert figs[fig]["n_seeds"] <= 1
+            assert 0.0 <= figs["success"]["mean"] <= 1.0
+            assert sum(figs["outcomes"].values()) == 1
+    assert board["entries"]["ppo_scratch"]["env_id"] == "frog_env/FrogCross-v0"
+    assert board["entries"]["ppo_foothold"]["policies"][0]["spec"].endswith(
+        "ppo_foothold__seed0/model.zip"
+    )
+    md = (out / "LEADERBOARD.md").read_text()
+    assert "| entry | seeds | suite | success % |" in md
+    assert cfg["command"] in md and cfg["created"] in md
+    assert all(f"| {name} |" in md for name in ENTRIES)
+    png = (out / "leaderboard.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
+    for name in ("ppo_foothold", "ppo_amplitude", "ppo_scratch"):
+        assert (runs / f"{name}__seed0" / "model.zip").is_file()
+    assert (runs / "eval" / "scripted__policy.json").is_file()
+
+
+def test_existing_runs_are_reused(
+    tiny_board: tuple[Path, Path, str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from train import ppo
+
+    runs, _, _ = tiny_board
+    cfg = replace(lb.CONFIGS["small"], timesteps=64)
+    entry = next(e for e in lb.BUILTIN_ENTRIES if e.name == "ppo_amplitude")
+
+    def no_training(argv: list[str]) -> Path:
+        raise AssertionError(f"trained again: {argv}")
+
+    monkeypatch.setattr(ppo, "main", no_training)
+    assert lb.ensure_runs(entry, cfg, runs, skip_training=False, progress=False) == [
+        (0, runs / "ppo_amplitude__seed0" / "model.zip")
+    ]
+    other = replace(cfg, timesteps=65)  # a different config: would train, or with
+    with pytest.warns(UserWarning, match="differs in timesteps"):  # --skip-training warn
+        lb.ensure_runs(entry, other, runs, skip_training=True, progress=False)
+    missing = replace(cfg, train_seeds=(7,))
+    with pytest.warns(UserWarning, match="no run"):
+        assert lb.ensure_runs(entry, missing, runs, skip_training=True, progress=False) == []

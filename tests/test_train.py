@@ -1,0 +1,198 @@
+"""Tests of train/ppo.py: a smoke run end to end (subprocess), loading, refusals, layouts.
+
+The smoke run trains a few hundred gait periods on 1.5 m corridors (about 20 s); the rest
+reuses its run folder.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from baselines.evaluate import evaluate  # noqa: E402
+from baselines.evaluate import main as evaluate_main  # noqa: E402
+from baselines.policies import (  # noqa: E402
+    CROSS_ID,
+    FOOTHOLD_ID,
+    PolicyLoadError,
+    SB3Policy,
+    load_policy,
+)
+from baselines.suites import Suite  # noqa: E402
+from frog_env.terrain import Layout  # noqa: E402
+from train import ppo  # noqa: E402
+
+SMOKE_ARGS = [
+    "--env", FOOTHOLD_ID, "--timesteps", "128", "--seed", "3", "--n-envs", "1",
+    "--n-steps", "64", "--batch-size", "32", "--n-epochs", "2", "--eval-freq", "64",
+    "--eval-episodes", "1", "--goal-x", "1.5", "--suites", "flat", "sparse",
+    "--eval-suites", "flat", "--no-progress",
+]  # fmt: skip
+CONFIG_KEYS = {"args", "env_id", "env_kwargs", "normalize", "versions", "command", "machine"}
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("train") / "smoke"
+    proc = subprocess.run(
+        [sys.executable, "-m", "train.ppo", *SMOKE_ARGS, "--out", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "validation return" in proc.stdout and f"run saved to {out}" in proc.stdout
+    return out
+
+
+@pytest.fixture
+def tiny_suite(tmp_path: Path) -> Suite:
+    path = tmp_path / "tiny.json"
+    Layout(goal_x=1.0, mode="mark").to_json(path)
+    return Suite("tiny", 99, "files", files=(str(path),), max_time=3.0)
+
+
+def _copy_run(src: Path, dst: Path) -> Path:
+    shutil.copytree(src, dst)
+    return dst / "model.zip"
+
+
+def test_smoke_run_folder(run_dir: Path) -> None:
+    names = {p.name for p in run_dir.iterdir()}
+    assert {"config.json", "model.zip", "vecnormalize.pkl", "progress.csv"} <= names
+    assert {"learning_curve.csv", "learning_curve.png"} <= names
+    assert any(n.startswith("events.out.tfevents") for n in names)
+    cfg = json.loads((run_dir / "config.json").read_text())
+    assert CONFIG_KEYS <= set(cfg)
+    assert cfg["env_id"] == FOOTHOLD_ID and cfg["normalize"] is True
+    assert cfg["args"]["seed"] == 3 and cfg["args"]["timesteps"] == 128
+    assert cfg["command"].startswith("python -m train.ppo --env")
+    assert {"stable_baselines3", "torch", "mujoco", "gymnasium"} <= set(cfg["versions"])
+    assert cfg["timesteps_done"] >= 128 and cfg["wall_time_s"] > 0
+    assert set(cfg["train_suites"]) == {"flat", "sparse"}
+    assert cfg["train_suites"]["sparse"]["terrain"]["goal_x"] == 1.5
+    lines = (run_dir / "learning_curve.csv").read_text().splitlines()
+    assert lines[0] == "timesteps,mean_return,std_return,success_rate,mean_ep_length"
+    steps = [int(line.split(",")[0]) for line in lines[1:]]
+    assert steps[0] == 0 and steps[-1] == 128 and steps == sorted(steps)  # start, ..., end
+    progress = (run_dir / "progress.csv").read_text().splitlines()[0].split(",")
+    assert "eval/mean_reward" in progress and "train/value_loss" in progress
+
+
+def test_load_and_evaluate_trained_model(run_dir: Path, tiny_suite: Suite) -> None:
+    policy = load_policy(str(run_dir / "model.zip"))
+    assert isinstance(policy, SB3Policy) and policy.vecnorm is not None
+    assert policy.env_id == FOOTHOLD_ID and policy.vecnorm.training is False
+    results = evaluate(policy, [tiny_suite], episodes=1, progress=False)
+    (episode,) = results["episodes"]
+    assert episode["steps"] >= 1 and episode["outcome"] in ("goal", "timeout", "fell")
+    assert results["policy"]["spec"] == str(run_dir / "model.zip")
+
+
+def test_space_mismatch_refused(run_dir: Path, tmp_path: Path, capsys) -> None:
+    model = _copy_run(run_dir, tmp_path / "edited")
+    cfg_path = model.parent / "config.json"
+    cfg = json.loads(cfg_path.read_text())
+    cfg["env_id"] = CROSS_ID
+    cfg_path.write_text(json.dumps(cfg))
+    with pytest.raises(PolicyLoadError, match=rf"{model}: the model's observation_space") as err:
+        load_policy(str(model))
+    assert "Box(103,) float32 does not match frog_env/FrogCross-v0's Box(91,)" in str(err.value)
+    assert evaluate_main(["--policy", str(model), "--suite", "flat", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert str(model) in err and CROSS_ID in err
+
+
+def test_corrupt_or_incomplete_run_refused(run_dir: Path, tmp_path: Path) -> None:
+    model = _copy_run(run_dir, tmp_path / "corrupt")
+    data = model.read_bytes()
+    model.write_bytes(data[: len(data) // 2])  # a truncated zip
+    with pytest.raises(PolicyLoadError, match=rf"{model}: cannot load the SB3 PPO model"):
+        load_policy(str(model))
+    model.write_bytes(b"not a zip at all")
+    with pytest.raises(PolicyLoadError, match=rf"{model}: cannot load"):
+        load_policy(str(model))
+    model = _copy_run(run_dir, tmp_path / "nostats")
+    (model.parent / "vecnormalize.pkl").unlink()
+    with pytest.raises(PolicyLoadError, match=r"vecnormalize\.pkl: missing"):
+        load_policy(str(model))
+    model = _copy_run(run_dir, tmp_path / "badstats")
+    (model.parent / "vecnormalize.pkl").write_bytes(b"garbage")
+    with pytest.raises(PolicyLoadError, match=r"vecnormalize\.pkl: cannot load"):
+        load_policy(str(model))
+
+
+def test_args_defaults_per_env_and_errors(capsys) -> None:
+    for env_id, table in ppo.ENV_DEFAULTS.items():
+        args = ppo.parse_args(["--env", env_id])
+        assert all(getattr(args, k) == v for k, v in table.items())
+        assert args.normalize is True and args.n_envs == 2
+    args = ppo.parse_args(["--timesteps", "77", "--no-normalize", "--net-arch", "32"])
+    assert args.timesteps == 77 and args.normalize is False and args.net_arch == (32,)
+    for bad in (
+        ["--timesteps", "0"],
+        ["--suites", "nope"],
+        ["--env-kwargs", "[1]"],
+        ["--env", "frog_env/Nope-v0"],
+    ):
+        with pytest.raises(SystemExit):
+            ppo.parse_args(bad)
+    assert "unknown suite 'nope'" in capsys.readouterr().err
+
+
+def test_suite_mixture_splits_and_seeding() -> None:
+    suites = ppo.load_suites(("flat", "sparse"), goal_x=1.5)
+    env = ppo.SuiteMixture(FOOTHOLD_ID, suites, "validation", mode="cycle")
+    seen = []
+    for k in range(4):
+        env.reset(seed=0 if k == 0 else None)
+        seen.append(env.episode)
+    assert seen == [("flat", 0), ("sparse", 0), ("flat", 1), ("sparse", 1)]
+    env.reset(seed=0)
+    assert env.episode == ("flat", 0)  # every evaluation replays the same episodes
+    lay = env.unwrapped_env.layout
+    assert lay == suites[0].layout(0, "validation") and lay.goal_x == 1.5
+    done, info = False, {}
+    while not done:
+        _, _, term, trunc, info = env.step(np.zeros(4, np.float32))
+        done = term or trunc
+    assert info["outcome"] == "goal" and info["is_success"] is True
+    env.close()
+
+    def draws(seed: int, rank: int) -> list[tuple[str, int] | None]:
+        mix = ppo.SuiteMixture(FOOTHOLD_ID, suites, "train", rank=rank)
+        out = []
+        for k in range(3):
+            mix.reset(seed=seed + rank if k == 0 else None)  # SB3 seeds worker r with seed + r
+            out.append(mix.episode)
+        mix.close()
+        return out
+
+    assert draws(0, 0) == draws(0, 0)
+    assert draws(0, 1) != draws(1, 0)  # training seeds do not share a worker's stream
+
+
+def test_rl_zoo_yaml_matches_train_defaults() -> None:
+    yaml = pytest.importorskip("yaml")
+    conf = yaml.safe_load((ROOT / "train" / "ppo_foothold.yml").read_text())
+    hp = conf[FOOTHOLD_ID]
+    args = ppo.parse_args(["--env", FOOTHOLD_ID])
+    assert int(hp["n_timesteps"]) == args.timesteps and hp["n_envs"] == args.n_envs
+    for key in ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range"):
+        assert hp[key] == getattr(args, key), key
+    assert float(hp["learning_rate"]) == args.learning_rate and hp["normalize"] is True
+    assert hp["env_kwargs"]["terminate_on_violation"] is False
+    assert {k: v for k, v in hp["env_kwargs"].items() if k != "terminate_on_violation"} == (
+        args.extra_env_kwargs
+    )

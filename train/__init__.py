@@ -1,0 +1,1 @@
+"""Training scripts (run from the repo root as ``python -m train.ppo``; not installed)."""
