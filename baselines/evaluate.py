@@ -182,6 +182,18 @@ def _progress(total: int, desc: str, enabled: bool) -> Any:
     return tqdm(total=total, desc=desc, unit="ep", disable=not enabled, dynamic_ncols=True)
 
 
+def machine() -> dict[str, Any]:
+    """The machine a result was measured on (platform, processor, cores, host, Python)."""
+    return {
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "processor": platform.processor(),
+        "cpu_count": os.cpu_count(),
+        "hostname": platform.node(),
+        "python": sys.version.split()[0],
+    }
+
+
 def _versions() -> dict[str, str]:
     import mujoco
 

@@ -77,8 +77,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import platform
 import shlex
 import sys
 import time
@@ -92,7 +90,7 @@ from typing import Any, Final
 import numpy as np
 
 from baselines import metrics
-from baselines.evaluate import _versions, evaluate, jsonable, write_results
+from baselines.evaluate import _versions, evaluate, jsonable, machine, write_results
 from baselines.policies import (
     AMPLITUDE_ID,
     CROSS_ID,
@@ -571,17 +569,6 @@ def resolve_config(args: argparse.Namespace) -> Config:
     if args.suites is not None:
         changes["suites"] = tuple(args.suites)
     return replace(cfg, **changes)
-
-
-def machine() -> dict[str, Any]:
-    return {
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": platform.processor(),
-        "cpu_count": os.cpu_count(),
-        "hostname": platform.node(),
-        "python": sys.version.split()[0],
-    }
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -68,7 +68,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import platform
 import shlex
 import sys
@@ -83,6 +82,7 @@ import numpy as np
 
 import frog_env  # registers the ids
 from baselines import metrics
+from baselines.evaluate import machine
 from baselines.policies import AMPLITUDE_ID, CROSS_ID, FOOTHOLD_ID
 from baselines.suites import Suite, get_suite
 
@@ -398,16 +398,6 @@ def versions() -> dict[str, str]:
         "stable_baselines3": stable_baselines3.__version__,
         "torch": torch.__version__,
         "numpy": np.__version__,
-    }
-
-
-def machine() -> dict[str, Any]:
-    return {
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": platform.processor(),
-        "cpu_count": os.cpu_count(),
-        "hostname": platform.node(),
     }
 
 
