@@ -586,10 +586,6 @@ class ScriptedController:
         )
 
     # ---- amplitudes at phase events ---------------------------------------------------------
-    def _stance_hip_displacement(self) -> float:
-        """k_H of eq. 6 read as the hip travel during one stance: duty x mean step (m)."""
-        return self.H_plan * self.cpg.cfg.duty_factor
-
     def _velocity_stance(self) -> bool:
         """Whether the stance legs follow the commanded trunk speed in this period."""
         mode = self.cfg.stance_mode
