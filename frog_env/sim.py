@@ -181,11 +181,19 @@ class FrogSim:
         }
         self._opt = self.model.opt
         self._feet_index = ids.foot_sites
+        # The same views as attributes, for the per-step path (a dict lookup less each).
+        self._warnings = self._views["warnings"]
+        self._ctrl = self._views["ctrl"]
+        self._force = self._views["force"]
+        self._jvel = self._views["jvel"]
+        self._touch = self._views["touch"]
+        self._power = np.zeros(len(ids.actuators))
 
     def __getstate__(self) -> dict[str, object]:
         state = self.__dict__.copy()
         state["_views"] = {}
-        state.pop("_opt", None)
+        for key in ("_opt", "_warnings", "_ctrl", "_force", "_jvel", "_touch", "_power"):
+            state.pop(key, None)
         return state
 
     def __setstate__(self, state: dict[str, object]) -> None:
@@ -244,20 +252,28 @@ class FrogSim:
         ``qacc``; a step that raises none integrates a checked, bounded ``qacc`` into a
         checked ``qvel``, so its result is finite.
         """
-        v = self._views
-        warnings = v["warnings"]
+        return StepResult._make(self.step_tuple(ctrl))
+
+    def step_tuple(
+        self, ctrl: FloatArray
+    ) -> tuple[tuple[Touchdown, ...], NDArray[np.bool_], bool, float]:
+        """:meth:`step` with the result as a plain tuple in :class:`StepResult` order
+        (the envs' per-step path; a NamedTuple costs a little more to build)."""
+        warnings = self._warnings
         bad_before = warnings.tolist()
-        v["ctrl"][:] = ctrl
+        self._ctrl[:] = ctrl
         d = self.data
+        # All frame_skip substeps in one call: the contacts and touchdowns are read at the
+        # control rate, and a bad-state warning of any substep stays in the counters.
         mujoco.mj_step(self.model, d, nstep=self.frame_skip)
         if warnings.tolist() != bad_before:
             self._contact = [False] * C.N_LEGS
-            return StepResult(_NO_TOUCHDOWNS, np.zeros(C.N_LEGS, dtype=bool), True, 0.0)
-        power = (v["force"] * v["jvel"]).tolist()
-        energy = sum(p for p in power if p > 0.0) * (self._opt.timestep * self.frame_skip)
-        contact = [f > CONTACT_THRESHOLD for f in v["touch"].tolist()]
+            return _NO_TOUCHDOWNS, np.zeros(C.N_LEGS, dtype=bool), True, 0.0
+        power = np.multiply(self._force, self._jvel, out=self._power).tolist()
+        energy = sum([p for p in power if p > 0.0]) * (self._opt.timestep * self.frame_skip)
+        contact = [f > CONTACT_THRESHOLD for f in self._touch.tolist()]
         if contact == self._contact:
-            return StepResult(_NO_TOUCHDOWNS, _NO_LIFTOFFS, False, energy)
+            return _NO_TOUCHDOWNS, _NO_LIFTOFFS, False, energy
         before, self._contact = self._contact, contact
         lifted = np.array([b and not c for b, c in zip(before, contact, strict=True)])
         landed = [c and not b for b, c in zip(before, contact, strict=True)]
@@ -274,4 +290,4 @@ class FrogSim:
                     Touchdown(C.LEGS[i], float(feet[i, 0]), float(feet[i, 1]), t, bool(z))
                     for i, z in zip(legs, inside, strict=True)
                 )
-        return StepResult(touchdowns, lifted, False, energy)
+        return touchdowns, lifted, False, energy
