@@ -50,12 +50,36 @@ def reward_terms(
     ``dx`` (m) forward trunk displacement over the step of ``dt`` (s), ``energy`` (J)
     positive actuator work; each term is :func:`quantise`d.
     """
-    return {
-        "reward_forward": quantise(weights.forward * dx / dt),
-        "reward_energy": quantise(-weights.energy * energy),
-        "reward_violation": quantise(-weights.violation * float(new_violations)),
-        "reward_fall": quantise(-weights.fall if fell else 0.0),
+    return reward_and_terms(weights, dx, dt, energy, new_violations, fell)[1]
+
+
+def reward_and_terms(
+    weights: RewardWeights,
+    dx: float,
+    dt: float,
+    energy: float,
+    new_violations: int,
+    fell: bool,
+) -> tuple[float, dict[str, float]]:
+    """``(total(terms), terms)`` for :func:`reward_terms`' arguments, in one go (the envs'
+    per-step path).
+
+    A zero violation count or no fall gives a 0.0 term without calling :func:`quantise`
+    (which maps a finite weight times 0 to 0.0 too); the total adds the terms in
+    :func:`total`'s (sorted key) order.
+    """
+    forward = quantise(weights.forward * dx / dt)
+    energy_term = quantise(-weights.energy * energy)
+    violation = quantise(-weights.violation * float(new_violations)) if new_violations else 0.0
+    fall = quantise(-weights.fall) if fell else 0.0
+    terms = {
+        "reward_forward": forward,
+        "reward_energy": energy_term,
+        "reward_violation": violation,
+        "reward_fall": fall,
     }
+    # sorted(terms): reward_energy, reward_fall, reward_forward, reward_violation
+    return 0.0 + energy_term + fall + forward + violation, terms
 
 
 def quantise(value: float) -> float:
