@@ -79,6 +79,7 @@ class MapSampler:
         self._tracks = [(t[:, 0].tolist(), t[:, 1].tolist()) for t in fmap.tracks]
         self._x: float | None = None
         self._out = np.zeros((2, self.samples))
+        self._rows = [self._out[0], self._out[1]]
         self._dirty = [False, False]
 
     def _positions(self, x: float, stop: float) -> list[float]:
@@ -101,7 +102,7 @@ class MapSampler:
         for k, (lo, hi) in enumerate(self._tracks):
             first = bisect.bisect_left(hi, trunk_x)  # intervals ending before x: skip
             last = bisect.bisect_right(lo, stop)  # intervals starting after stop: skip
-            row = self._out[k]
+            row = self._rows[k]
             if self._dirty[k]:
                 row[:] = 0.0
                 self._dirty[k] = False
@@ -159,23 +160,28 @@ class ObservationBuilder:
         qvel: FloatArray,
         contacts: NDArray[np.bool_] | list[bool],
         window: FloatArray,
+        state: tuple[list[float], list[float]] | None = None,
     ) -> NDArray[np.float32]:
-        """A new float32 observation vector."""
+        """A new float32 observation vector; ``state`` is ``(qpos.tolist(), qvel.tolist())``
+        if the caller has read them already."""
         buf = self._buf
         buf[self._q_dst] = qpos[self._q_src]
         buf[self._v_dst] = qvel[self._v_src]
         # Trunk linear velocity in the trunk frame: rotate the world velocity by the
         # conjugate quaternion, v + w t + u x t with u = -(x, y, z), t = 2 u x v.
-        w, x, y, z = qpos[3:7].tolist()
-        vx, vy, vz = qvel[0:3].tolist()
+        if state is None:
+            w, x, y, z = qpos[3:7].tolist()
+            vx, vy, vz = qvel[0:3].tolist()
+        else:
+            w, x, y, z = state[0][3:7]
+            vx, vy, vz = state[1][0:3]
         tx = 2.0 * (-y * vz + z * vy)
         ty = 2.0 * (-z * vx + x * vz)
         tz = 2.0 * (-x * vy + y * vx)
-        buf[5:8] = (
-            vx + w * tx - y * tz + z * ty,
-            vy + w * ty - z * tx + x * tz,
-            vz + w * tz - x * ty + y * tx,
-        )
-        buf[27:31] = contacts
+        # element by element: cheaper than a slice assignment for a few scalars
+        buf[5] = vx + w * tx - y * tz + z * ty
+        buf[6] = vy + w * ty - z * tx + x * tz
+        buf[7] = vz + w * tz - x * ty + y * tx
+        buf[27], buf[28], buf[29], buf[30] = contacts
         self._map[:] = window
         return buf.astype(np.float32)
