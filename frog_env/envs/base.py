@@ -181,6 +181,8 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._bind_observation()
         self._last_obs = np.zeros(self.observation_space.shape, dtype=np.float32)
         self._last_kin = (0.0, 0.0, 0.0, 0.0)
+        self._state: tuple[list[float], list[float]] | None = None
+        """The state as lists while :meth:`_finish` builds the observation, else None."""
 
     # ---- spaces ---------------------------------------------------------------------------
     def _make_observation_space(self) -> spaces.Box:
@@ -281,17 +283,17 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     # ---- stepping -------------------------------------------------------------------------
     def _advance(self, ctrl: NDArray[np.float64]) -> bool:
         """One control step with actuator commands ``ctrl``; True if the episode must end."""
-        res = self.sim.step(ctrl)
+        touchdowns, _, diverged, energy = self.sim.step_tuple(ctrl)
         acc = self._acc
         acc.control_steps += 1
-        if res.diverged:
+        if diverged:
             acc.diverged = True
             acc.fell = acc.goal = False
             return True
-        acc.energy += res.energy
-        if res.touchdowns:
-            acc.touchdowns.extend(res.touchdowns)
-            bad = sum(t.in_zone for t in res.touchdowns)
+        acc.energy += energy
+        if touchdowns:
+            acc.touchdowns.extend(touchdowns)
+            bad = sum(t.in_zone for t in touchdowns)
             acc.new_violations += bad
             self._violations += bad
         acc.fell, acc.goal = self._episode_flags()
@@ -299,7 +301,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def _episode_flags(self) -> tuple[bool, bool]:
         """(fell, goal reached) for the current, finite, state."""
-        x, _, h, _, qx, qy, _ = self.sim.views["qpos"][0:7].tolist()
+        x, _, h, _, qx, qy, *_ = self.sim.views["qpos"].tolist()
         cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy)
         tilt = math.acos(min(1.0, max(-1.0, cos_tilt)))
         fell = rewards.has_fallen(h, tilt, self.min_trunk_height, self.max_tilt)
@@ -310,32 +312,41 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Reward, episode end and info for the env step that the last _advance calls made."""
         acc = self._acc
-        if acc.control_steps == 0 and not acc.diverged:
+        diverged = acc.diverged
+        if acc.control_steps == 0 and not diverged:
             acc.fell, acc.goal = self._episode_flags()
         fell, goal = acc.fell, acc.goal
-        qpos = self.sim.views["qpos"]
-        x_now = acc.x_start if acc.diverged else float(qpos[0])
-        terms = rewards.reward_terms(
+        if diverged:
+            x_now = acc.x_start
+            kin = self._last_kin
+        else:
+            # The state is read once here for the reward, the observation and the info.
+            views = self.sim.views
+            state = (views["qpos"].tolist(), views["qvel"].tolist())
+            kin = self._kinematics(state)
+            x_now = kin[0]
+        reward, terms = rewards.reward_and_terms(
             self.weights,
             x_now - acc.x_start,
             self._dt * max(acc.control_steps, 1),
             acc.energy,
             acc.new_violations,
-            fell or acc.diverged,
+            fell or diverged,
         )
-        reward = rewards.total(terms)
         terminated = bool(
-            acc.diverged or fell or goal or (acc.new_violations > 0 and self.terminate_on_violation)
+            diverged or fell or goal or (acc.new_violations > 0 and self.terminate_on_violation)
         )
-        if acc.diverged:
+        if diverged:
             obs = self._last_obs.copy()
         else:
             if self._camera and self.update_perception_each_step and self.perception is not None:
-                self.perception.update(x_now, float(qpos[1]), robot.yaw_of(qpos[3:7]))
-            obs = self._get_obs()
-        info = self._info(terms)
-        if extra_info:
-            info.update(extra_info)
+                self.perception.update(x_now, kin[1], kin[3])
+            self._state = state
+            try:
+                obs = self._get_obs()
+            finally:
+                self._state = None
+        info = self._info(terms, kin, extra_info)
         acc.restart(x_now)
         if self.render_mode == "human":
             self.render()
@@ -344,28 +355,48 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     # ---- observation and info -------------------------------------------------------------
     def _get_obs(self) -> NDArray[np.float32]:
         views = self.sim.views
-        qpos = views["qpos"]
-        fmap = self.forbidden_map()
+        qpos, qvel = views["qpos"], views["qvel"]
+        state = self._state  # set by _finish: this state as lists
+        if state is None:
+            state = (qpos.tolist(), qvel.tolist())
+        perception = self.perception
+        assert perception is not None, "call reset() first"
+        fmap = perception.map
         sampler = self._sampler
         if sampler is None or sampler.fmap is not fmap:
             sampler = self._sampler = observation.MapSampler(
                 fmap, self.map_length, self.map_samples
             )
-        window = sampler.window(float(qpos[0]))
+        window = sampler.window(state[0][0])
         contacts = [f > CONTACT_THRESHOLD for f in views["touch"].tolist()]
-        obs = self._obs_builder.build(qpos, views["qvel"], contacts, window)
+        obs = self._obs_builder.build(qpos, qvel, contacts, window, state)
         self._last_obs = obs
         return obs
 
-    def _info(self, terms: Mapping[str, float] | None) -> dict[str, Any]:
-        acc, d, views = self._acc, self.sim.data, self.sim.views
-        if acc.diverged:
-            x, y, vx, yaw = self._last_kin
-        else:
-            x, y, _, *quat = views["qpos"][0:7].tolist()
-            vx = float(views["qvel"][0])
-            yaw = robot.yaw_of(quat)
-            self._last_kin = (x, y, vx, yaw)
+    def _kinematics(
+        self, state: tuple[list[float], list[float]] | None = None
+    ) -> tuple[float, float, float, float]:
+        """Trunk x, y (m), forward velocity (m/s) and yaw (rad) of the current, finite, state
+        (``state``: qpos and qvel as lists, if read already); kept as the last finite ones
+        (for the info of a diverged step)."""
+        if state is None:
+            views = self.sim.views
+            state = (views["qpos"].tolist(), views["qvel"].tolist())
+        q = state[0]
+        kin = self._last_kin = (q[0], q[1], state[1][0], robot.yaw_of(q[3:7]))
+        return kin
+
+    def _info(
+        self,
+        terms: Mapping[str, float] | None,
+        kin: tuple[float, float, float, float] | None = None,
+        extra_info: Mapping[str, Any] | None = None,
+    ) -> dict[str, Any]:
+        """The step info; ``kin`` from :meth:`_kinematics` if already read for this state."""
+        acc = self._acc
+        if kin is None:
+            kin = self._last_kin if acc.diverged else self._kinematics()
+        x, y, vx, yaw = kin
         info: dict[str, Any] = {
             "x_position": x,
             "y_position": y,
@@ -376,10 +407,12 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             "fell": bool(acc.fell),
             "goal_reached": bool(acc.goal),
             "physics_diverged": bool(acc.diverged),
-            "time": float(d.time),
+            "time": float(self.sim.data.time),
             "energy": float(acc.energy),
+            **(_ZERO_TERMS if terms is None else terms),
         }
-        info.update(_ZERO_TERMS if terms is None else terms)
+        if extra_info:
+            info.update(extra_info)
         return info
 
     # ---- rendering ------------------------------------------------------------------------
