@@ -32,7 +32,7 @@ def check_action(action: Any, shape: tuple[int, ...]) -> tuple[NDArray[np.float6
             raise ValueError(f"action must be an array of shape {shape}: {err}") from None
     if arr.shape != shape:
         raise ValueError(f"action must have shape {shape}, got {arr.shape}: {arr.tolist()}")
-    values = arr.ravel().tolist()
+    values = arr.tolist() if len(shape) == 1 else arr.ravel().tolist()
     if not math.isfinite(sum(values)):  # NaN or inf somewhere (or a sum overflow)
         bad = ~np.isfinite(arr.ravel())
         if bad.any():
@@ -169,10 +169,14 @@ class FrogCrossEnv(FrogBaseEnv):
         )
         self.nominal = np.asarray(C.NOMINAL_QPOS_JOINTS, dtype=np.float64)
         self._action_shape = (8,)
+        self._ctrl = np.zeros(8)
+        """Buffer of the joint targets (the sim copies them into ``data.ctrl``)."""
 
     def step(
         self, action: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         act, clipped = check_action(action, self._action_shape)
-        self._advance(self.nominal + self.action_scale * act)
+        # nominal + action_scale * act, without allocating two temporaries
+        ctrl = np.multiply(self.action_scale, act, out=self._ctrl)
+        self._advance(np.add(self.nominal, ctrl, out=ctrl))
         return self._finish({"action_clipped": clipped})
