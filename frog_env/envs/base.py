@@ -301,11 +301,12 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def _episode_flags(self) -> tuple[bool, bool]:
         """(fell, goal reached) for the current, finite, state."""
-        x, _, h, _, qx, qy, *_ = self.sim.views["qpos"].tolist()
+        q = self.sim.views["qpos"].tolist()
+        qx, qy = q[4], q[5]
         cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy)
         tilt = math.acos(min(1.0, max(-1.0, cos_tilt)))
-        fell = rewards.has_fallen(h, tilt, self.min_trunk_height, self.max_tilt)
-        return fell, x >= self._goal_x
+        fell = rewards.has_fallen(q[2], tilt, self.min_trunk_height, self.max_tilt)
+        return fell, q[0] >= self._goal_x
 
     def _finish(
         self, extra_info: Mapping[str, Any] | None = None
