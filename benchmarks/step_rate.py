@@ -11,12 +11,15 @@ Measures, interleaved in rounds so that a change of machine load hits all of the
 
 Times are process CPU time (``time.process_time``), so that other processes on a shared
 machine do not count, and each figure is the least disturbed (minimum) round; wall-clock
-figures and medians are in the JSON too. Written to ``--json``:
+figures and medians are in the JSON too. 15 rounds by default (7 until 2026-12-14): on the
+shared 2-vCPU VM all 7 FrogCross rounds of a run were sometimes slowed by other load, and
+``env_step_over_raw`` ranged over 1.22-1.28 in 12 runs of 7 rounds but 1.23-1.25 in 6 runs
+of 15, same code. Written to ``--json``:
 ``env_step_over_raw = t(frog env.step) / (frame_skip * t(mj_step))`` (target <= 1.3) and
 ``rtf_over_ant = (frog simulated s per wall s) / (Ant-v5 simulated s per wall s)``
 (target >= 1.0), the raw rates and the machine. Usage::
 
-    python -m benchmarks.step_rate [--rounds 7] [--steps 400] [--json OUT]
+    python -m benchmarks.step_rate [--rounds 15] [--steps 400] [--json OUT]
 """
 
 from __future__ import annotations
@@ -75,7 +78,7 @@ def _machine() -> dict[str, Any]:
     }
 
 
-def measure(rounds: int = 7, steps: int = 400, seed: int = 0) -> dict[str, Any]:
+def measure(rounds: int = 15, steps: int = 400, seed: int = 0) -> dict[str, Any]:
     """Run the interleaved measurement; ``steps`` env steps per env and round."""
     frog = gym.make(FROG_ID)
     frog.reset(seed=seed)
@@ -176,7 +179,9 @@ def measure(rounds: int = 7, steps: int = 400, seed: int = 0) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rounds", type=int, default=7, help="interleaved rounds (median)")
+    parser.add_argument(
+        "--rounds", type=int, default=15, help="interleaved rounds (the least disturbed counts)"
+    )
     parser.add_argument("--steps", type=int, default=400, help="env steps per env and round")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", help="write the results to this file")
