@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from frog_env import intervals
-from frog_env.constants import LEG_INDEX, LEG_TRACK, LEGS, N_LEGS, PAPER_SEQUENCE
+from frog_env.constants import HIP_X, LEG_INDEX, LEG_TRACK, LEGS, N_LEGS, PAPER_SEQUENCE
 
 FloatArray = NDArray[np.float64]
 Gait = Literal["trot", "walk", "stop"]
@@ -53,6 +53,18 @@ class PlannerConfig:
     margin: float = 0.05
     """Safety margin (m) added on both sides of every forbidden interval (foot radius 0.03 m
     plus placement error)."""
+    edge_clearance: float = 0.04
+    """Extension (m): a stride or stop-short foothold at an edge of an inflated forbidden
+    interval moves this far into the free side when that is free and within A_max
+    (``_edge_clearance``); 0 takes the paper's edges."""
+    support_spread: float | None = 0.41
+    """Extension (m): in a walk period, raise the steps of the unblocked legs so that no
+    planned foothold lies more than this ahead of the others in trunk terms (foothold minus
+    hip offset, :func:`support_steps`). A stride can land only as far ahead of its hip as
+    the leg reaches, and the trunk can come forward for it only as far as the other feet,
+    still bearing, let it: with the paper's steps (the unblocked legs step only their lag)
+    a 0.4 m stride from a foot already ahead of the others lands short, in the forbidden
+    area. None: the paper's steps."""
     level_tolerance: float = 0.03
     """Lags N_i below this (m) count as 0 (feet level). Interpretation: realised footholds
     are never exactly level, and a posture-adjustment walk for a lag smaller than the
@@ -225,14 +237,46 @@ def _walk_step(
     else:
         ideal = progress + cfg.step_length + lag
     o1, o2 = edge_steps(blocked, progress, ideal)
+    if o1 <= cfg.edge_clearance + 1e-6:
+        o1 = 0.0  # within the clearance of the near edge counts as standing at it
     lo, hi = blocked[intervals.covering(blocked, ideal)]
     if min(o1, o2) > cfg.max_step:
         # Interpretation: the whole forbidden interval lies beyond reach; the ideal foothold
         # A + N_i only fell inside it because of a large lag N_i (e.g. after a hind leg
         # strided). Every step up to A_max is free, so step A_max towards it instead of the
         # stop of line 30 (kept for a foot at the near edge of an interval longer than A_max).
-        return cfg.max_step, None
-    return stride_step(o1, o2, cfg), (float(lo), float(hi))
+        # If that A_max foothold falls in another forbidden interval, stop at its near edge.
+        return _free_step_towards(blocked, progress, cfg.max_step), None
+    step = stride_step(o1, o2, cfg)
+    return _edge_clearance(blocked, progress, step, o1, o2, cfg), (float(lo), float(hi))
+
+
+def _free_step_towards(blocked: FloatArray, progress: float, step: float) -> float:
+    """``step`` (m), or the step to the near edge of the forbidden interval it would land
+    in (never negative)."""
+    k = intervals.covering(blocked, progress + step)
+    if k < 0:
+        return step
+    return max(float(blocked[k, 0]) - progress, 0.0)
+
+
+def _edge_clearance(
+    blocked: FloatArray, progress: float, step: float, o1: float, o2: float, cfg: PlannerConfig
+) -> float:
+    """Extension: move an edge foothold ``edge_clearance`` (m) away from the edge, into the
+    free side, if that point is free and the step stays within [0, A_max]. Realised
+    touchdowns scatter by a few cm (short for long strides), and the inflated edge leaves
+    only ``margin`` of them."""
+    c = cfg.edge_clearance
+    if c <= 0.0 or step > cfg.max_step:
+        return step
+    if step == max(o1, o2):
+        moved = min(step + c, cfg.max_step)
+    elif step == min(o1, o2):
+        moved = max(step - c, 0.0)
+    else:
+        return step
+    return moved if intervals.covering(blocked, progress + moved) < 0 else step
 
 
 def _make_plan(
@@ -263,6 +307,7 @@ def plan_period(
     origins: ArrayLike,
     forbidden: tuple[ArrayLike, ArrayLike],
     cfg: PlannerConfig | None = None,
+    trunk_floor: float | None = None,
 ) -> Plan:
     """One period k of Algorithm 1 (lines 5-35).
 
@@ -272,6 +317,10 @@ def plan_period(
         forbidden: per track (``LEG_TRACK`` index) a normalised set of world-x forbidden
             intervals (m), as from ``frog_env.intervals``; inflated here by ``cfg.margin``.
         cfg: planner parameters; defaults to ``PlannerConfig()``.
+        trunk_floor: extension, with ``support_spread``: in a walk, no unblocked foot is
+            planned behind this trunk-terms position (m, foothold minus hip offset), e.g.
+            where the trunk will be minus how far behind its hip a foot may stay; None: no
+            such floor.
 
     Returns:
         The plan. Trot (all S_i = A) when every ideal foothold is free and the feet are level
@@ -301,6 +350,8 @@ def plan_period(
         if blocker is not None:
             blockers[i] = blocker
 
+    if cfg.support_spread is not None:
+        steps = support_steps(steps, progress, origin, blocked, set(blockers), cfg, trunk_floor)
     for i in order:  # lines 34-35
         if steps[i] > cfg.max_step:
             reason = _stop_reason(i, steps[i], blockers.get(i), origin[i], lag[i], cfg)
@@ -311,6 +362,41 @@ def plan_period(
     else:
         reason = "walk: posture adjustment (lagging feet step N_i to level)"
     return _make_plan(steps, "walk", progress, origin, reason, lag, lag_sq)
+
+
+def support_steps(
+    steps: FloatArray,
+    progress: FloatArray,
+    origins: FloatArray,
+    blocked: list[FloatArray],
+    fixed: set[int],
+    cfg: PlannerConfig,
+    trunk_floor: float | None = None,
+) -> FloatArray:
+    """Walk steps with the unblocked legs brought forward (``support_spread``), m.
+
+    Trunk terms: ``p_i = foothold_i - HIP_X_i``, the trunk x that puts foot i under its hip.
+    Every leg not in ``fixed`` (the legs blocked by a forbidden area keep their edge steps)
+    whose planned ``p_i`` lies more than ``support_spread`` behind the frontmost gets a longer
+    step, up to that bound but at most A_max; a raised foothold that falls in a forbidden
+    interval goes back to its near edge (never behind the paper's step). ``trunk_floor``
+    (m, trunk terms) raises that bound for every such leg.
+    """
+    assert cfg.support_spread is not None
+    hips = np.asarray(HIP_X, dtype=np.float64)
+    out = np.array(steps, dtype=np.float64)
+    if np.any(out > cfg.max_step):
+        return out  # a stop: nothing to support
+    p_new = origins + progress + out - hips
+    floor = float(np.max(p_new)) - cfg.support_spread
+    if trunk_floor is not None:
+        floor = max(floor, float(trunk_floor))
+    for i in range(N_LEGS):
+        if i in fixed or p_new[i] >= floor:
+            continue
+        step = min(floor + hips[i] - origins[i] - progress[i], cfg.max_step)
+        out[i] = max(out[i], _free_step_towards(blocked[i], progress[i], step))
+    return out
 
 
 def _stop_reason(

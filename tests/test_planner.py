@@ -27,7 +27,10 @@ from frog_env.planner import (
 ORIGINS = np.array(HIP_X)
 EMPTY = np.zeros((0, 2))
 FREE = (EMPTY, EMPTY)
-CFG = PlannerConfig()
+CFG = PlannerConfig(support_spread=None, edge_clearance=0.0)
+"""Algorithm 1 as the paper states it: the hand-computed cases below check exactly that. The
+two planner extensions (on by default) are tested on their own further down."""
+DEFAULT = PlannerConfig()
 LF, RF, LH, RH = (LEG_INDEX[leg] for leg in ("LF", "RF", "LH", "RH"))
 
 
@@ -53,6 +56,8 @@ def run_plans(forbidden: tuple[np.ndarray, np.ndarray], periods: int) -> list[Pl
 
 
 def test_default_config_matches_paper() -> None:
+    assert DEFAULT.support_spread is not None and DEFAULT.edge_clearance > 0  # extensions on
+    assert dataclasses.replace(DEFAULT, support_spread=None, edge_clearance=0.0) == CFG
     assert (CFG.step_length, CFG.max_step, CFG.leg_length) == (0.20, 0.45, 0.75)
     assert CFG.max_hip_amplitude == 0.4 and CFG.search_factor == 1.2
     assert CFG.max_reach == pytest.approx(2 * 0.75 * math.sin(0.4))
@@ -282,12 +287,15 @@ def feet_free(forbidden: tuple[np.ndarray, np.ndarray], world: np.ndarray) -> bo
     return not any(strictly_inside(forbidden, i, world[i]) for i in range(len(LEGS)))
 
 
+@pytest.mark.parametrize("cfg", [CFG, DEFAULT], ids=["paper", "default"])
 @settings(max_examples=300, deadline=None)
-@given(maps, progresses)
-def test_plan_properties(forbidden: tuple[np.ndarray, np.ndarray], progress: np.ndarray) -> None:
+@given(forbidden=maps, progress=progresses)
+def test_plan_properties(
+    cfg: PlannerConfig, forbidden: tuple[np.ndarray, np.ndarray], progress: np.ndarray
+) -> None:
     assume(feet_free(forbidden, ORIGINS + progress))
-    plan = plan_period(progress, ORIGINS, forbidden, CFG)
-    again = plan_period(progress.copy(), ORIGINS, forbidden, CFG)
+    plan = plan_period(progress, ORIGINS, forbidden, cfg)
+    again = plan_period(progress.copy(), ORIGINS, forbidden, cfg)
     for field in ("steps", "progress", "footholds", "N", "M"):
         np.testing.assert_array_equal(getattr(plan, field), getattr(again, field))
     assert (plan.gait, plan.reason, plan.hip_displacement) == (
@@ -301,10 +309,10 @@ def test_plan_properties(forbidden: tuple[np.ndarray, np.ndarray], progress: np.
     if plan.stop:
         np.testing.assert_array_equal(plan.steps, 0.0)
         return
-    assert np.all(plan.steps <= CFG.max_step)
+    assert np.all(plan.steps <= cfg.max_step + 1e-12)
     assert feet_free(forbidden, plan.footholds), (plan.footholds, plan.reason)
     if plan.gait == "trot":
-        np.testing.assert_allclose(plan.steps, CFG.step_length)
+        np.testing.assert_allclose(plan.steps, cfg.step_length)
 
 
 @settings(max_examples=100, deadline=None)
@@ -330,3 +338,43 @@ def test_repeated_planning_never_lands_inside(forbidden: tuple[np.ndarray, np.nd
         assert feet_free(forbidden, plan.footholds), (plan.footholds, plan.reason)
         assert np.all(plan.progress >= progress)
         progress = plan.progress
+
+
+# --- extensions ----------------------------------------------------------------------------
+
+
+def test_support_steps_bring_the_other_feet_within_the_spread() -> None:
+    """LF at the near edge of a strip strides 0.43 m; with the paper's steps (the others
+    step their lag, 0.05 m) it lands 0.43 m ahead of them in trunk terms (foothold minus hip
+    offset); the extension raises their steps so the spread is 0.41 m."""
+    progress = np.array([0.05, 0.0, 0.0, 0.0])
+    strip = left((0.55, 0.88))  # inflated [0.50, 0.93]
+    paper = plan_period(progress, ORIGINS, strip, CFG)
+    ext = plan_period(progress, ORIGINS, strip, dataclasses.replace(CFG, support_spread=0.41))
+    assert paper.gait == ext.gait == "walk"
+    assert ext.steps[LF] == paper.steps[LF] == pytest.approx(0.43)  # the blocked leg: edge
+    np.testing.assert_allclose(paper.steps[[RF, LH, RH]], 0.05)
+    p = ext.footholds - np.asarray(HIP_X)
+    assert np.max(p) - np.min(p) == pytest.approx(0.41)
+    np.testing.assert_allclose(ext.steps[[RF, LH, RH]], 0.07)
+
+
+def test_support_steps_respect_a_trunk_floor_and_forbidden_areas() -> None:
+    cfg = dataclasses.replace(CFG, support_spread=0.41)
+    plan = plan_period(initial_progress(), ORIGINS, left((0.55, 0.75)), cfg, trunk_floor=0.1)
+    p = plan.footholds - np.asarray(HIP_X)
+    free = [i for i in range(4) if i != LF]
+    assert np.all(p[free] >= 0.1 - 1e-12)
+    # A raised foothold that would land in a forbidden area stops at its near edge.
+    plan = plan_period(initial_progress(), ORIGINS, left((0.55, 0.75), (-0.40, -0.30)), cfg, 0.1)
+    assert plan.footholds[LH] == pytest.approx(-0.40 - CFG.margin)
+
+
+def test_edge_clearance_moves_edge_footholds_into_free_ground() -> None:
+    cfg = dataclasses.replace(CFG, edge_clearance=0.04)
+    paper = plan_period(initial_progress(), ORIGINS, left((0.55, 0.70)), CFG)
+    ext = plan_period(initial_progress(), ORIGINS, left((0.55, 0.70)), cfg)
+    assert ext.steps[LF] == pytest.approx(paper.steps[LF] + 0.04)  # past the far edge
+    # Never beyond A_max, and a foot within the clearance of a long strip still stops.
+    assert np.all(ext.steps <= CFG.max_step)
+    assert plan_period(np.array([0.02, 0, 0, 0]), ORIGINS, left((0.52, 1.5)), cfg).stop
