@@ -54,6 +54,10 @@ GAIT_OFFSETS: Mapping[str, tuple[float, float, float, float]] = MappingProxyType
     {
         # Paper, sec. IV: walk RF -> LH -> RH -> LF at 0, 1/4, 1/2, 3/4 of a cycle.
         "walk": (0.75, 0.0, 0.25, 0.5),
+        # Extension: the lateral-sequence walk (crawl) RF -> LH -> LF -> RH. Unlike the
+        # paper's diagonal sequence it lets the trunk stay inside the support triangle
+        # while moving forward only (see frog_env.sequencer).
+        "crawl": (0.5, 0.0, 0.25, 0.75),
         # Paper, sec. IV: trot RF+LH -> RH+LF.
         "trot": (0.5, 0.0, 0.0, 0.5),
         # Usual pairs: pace = left pair then right pair; bound = fore pair then hind pair.

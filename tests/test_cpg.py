@@ -139,7 +139,10 @@ def test_gait_offsets_follow_the_paper() -> None:
     assert [walk[leg] for leg in ("RF", "LH", "RH", "LF")] == [0.0, 0.25, 0.5, 0.75]
     trot = dict(zip(LEGS, GAIT_OFFSETS["trot"], strict=True))
     assert trot["RF"] == trot["LH"] == 0.0 and trot["RH"] == trot["LF"] == 0.5
-    assert set(GAIT_OFFSETS) == {"walk", "trot", "pace", "bound"}
+    assert set(GAIT_OFFSETS) == {"walk", "crawl", "trot", "pace", "bound"}
+    # Extension: the lateral-sequence walk RF -> LH -> LF -> RH.
+    crawl = dict(zip(LEGS, GAIT_OFFSETS["crawl"], strict=True))
+    assert [crawl[leg] for leg in ("RF", "LH", "LF", "RH")] == [0.0, 0.25, 0.5, 0.75]
 
 
 @pytest.mark.parametrize("gait", sorted(GAIT_OFFSETS))
