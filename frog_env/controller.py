@@ -29,13 +29,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from frog_env import constants as C
-from frog_env import robot
+from frog_env import robot, sequencer
 from frog_env.amplitude import AmplitudeConfig, Amplitudes, adjust
 from frog_env.control import ControlConfig, InverseDynamics, actuator_command
 from frog_env.cpg import CPG, CPGConfig, gait_offsets, normalised, rk4_step, uniform_phase
 from frog_env.joint_targets import JointTargetConfig, joint_targets, leg_angles
 from frog_env.perception import ForbiddenMap
 from frog_env.planner import Plan, PlannerConfig, blind_plan, plan_period
+from frog_env.sequencer import SequencerConfig
 
 FloatArray = NDArray[np.float64]
 RF = C.LEG_INDEX["RF"]
@@ -45,6 +46,12 @@ SIDE = np.array([1.0 if y > 0 else -1.0 for y in C.HIP_Y])
 """+1 for the left legs, -1 for the right legs."""
 TROT_FIRST = np.array([leg in ("RF", "LH") for leg in C.LEGS])
 """The trot pair that swings first (the paper's RF+LH)."""
+GROUND_SEEK_HEIGHT = 0.003
+"""A stance foot more than this (m) above the ground is hanging (ground seeking)."""
+FOOT_DOWN_HEIGHT = 0.015
+"""A foot whose centre is within this (m) of its resting height counts as down."""
+HOLD_PHASE_MARGIN = 0.02
+"""A leg waiting at lift-off is held this far (rad) before phi = pi, still in stance."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +66,11 @@ class ControllerConfig:
     control: ControlConfig = field(default_factory=ControlConfig)
     trot: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(0.8, 0.75))
     walk: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(1.2, 0.8))
+    walk_gait: Literal["walk", "crawl"] = "crawl"
+    """CPG offsets of the planner's walk periods: "walk", the paper's diagonal sequence
+    RF -> LH -> RH -> LF, or "crawl" (default, extension), the lateral sequence
+    RF -> LH -> LF -> RH, in which the trunk can keep the centre of mass inside the support
+    triangle while only moving forward (``frog_env.sequencer``)."""
     walk_pattern: Literal["walk", "trot"] = "walk"
     """Leg timing of the planner's walk periods: "walk" (the paper's four-beat sequence
     RF -> LH -> RH -> LF) or "trot" (the same per-leg steps, with the diagonal-pair timing
@@ -125,21 +137,39 @@ class ControllerConfig:
     """Extension: at a gait switch, a leg that has just lifted off but is early in the new
     pattern is put back at the end of its stance (its foot is still on the ground), so it
     waits for its turn instead of swinging together with RF."""
-    reach_hold: bool = False
-    """Extension: in walk periods a leg about to lift off whose planned foothold would be
-    further ahead of its hip at touchdown than the hip amplitude can reach
-    (``L sin(theta_max) - reach_margin``) stays in stance (its phase is held just before
-    lift-off) while the trunk advances. Long strides (0.35-0.45 m) from a foot only a few cm
-    behind the hip otherwise hit the amplitude bound and land 8-20 cm short, inside the
-    forbidden zone. RF, whose plan is made at its own lift-off, is put back into stance right
-    after the plan and the period boundary is not re-triggered."""
-    reach_margin: float = 0.03
-    """Margin (m) below the amplitude-bound reach used by ``reach_hold``."""
-    reach_hold_speed: float = 0.12
-    """Smallest commanded trunk speed (m/s) while a leg is held by ``reach_hold``: the
-    trunk must come forward over the held foot (the period's H alone is often ~0.1 m)."""
-    max_reach_hold: float = 1.5
-    """Longest hold (s) of one lift-off by ``reach_hold`` (then the leg swings anyway)."""
+    sequencer: SequencerConfig = field(default_factory=SequencerConfig)
+    """Extension: gated walk lift-offs (one leg at a time in the paper's order, each once per
+    period, after the trunk has come forward enough for its foothold); see
+    ``frog_env.sequencer``."""
+    stance_anchor: bool = True
+    """Extension: compute the velocity-mode stance sweep from each foot's touchdown point
+    and one trunk reference instead of integrating every leg's angle on its own (see
+    ``_sweep_stances``)."""
+    anchor_lead: float = 0.03
+    """Largest distance (m) the anchored sweep's trunk reference may run ahead of the
+    measured trunk: the push the stance legs give it. Behind, it is not bounded: a trunk
+    that runs ahead of its reference is held back by the stance legs."""
+    ground_seek: bool = True
+    """Extension: lengthen a stance leg whose foot hangs in the air (``_seek_ground``)."""
+    seek_rate: float = 0.15
+    """Lengthening speed (m/s) of a hanging stance leg."""
+    seek_relax_rate: float = 0.05
+    """Speed (m/s) at which the lengthening relaxes once the foot is loaded or swings."""
+    max_extension: float = 0.04
+    """Largest lengthening (m)."""
+    follow_trunk: float = 0.5
+    """Extension (s): in a walk the unblocked feet step at least to where the trunk will be
+    after this long at its measured speed, less ``follow_back`` (``planner.support_steps``'
+    ``trunk_floor``): a foot that steps only its lag N_i (often 0) right after a trot is
+    left far behind the moving trunk. 0 disables it."""
+    follow_back: float = 0.10
+    """How far (m) behind its hip an unblocked foot may land in a walk (``follow_trunk``)."""
+    max_trunk_accel: float = 0.6
+    """Extension (m/s^2): rate limit of the commanded trunk speed in walk periods, so the
+    stance legs brake the trunk from trot speed instead of stopping it dead (0: none)."""
+    retarget_measured_speed: bool = True
+    """Predict the hip at touchdown from the measured trunk speed in every period (the
+    walk's commanded speed is not what the trunk does while it brakes or catches up)."""
     stance_brake: float = 0.06
     """Extension (rad): in the velocity stance mode the commanded trunk speed fades to 0 as
     the most swept-back stance leg comes within this angle of the amplitude bound. The
@@ -242,8 +272,29 @@ class ScriptedController:
         at a switch into a velocity-stance period; kept until lift-off)."""
         self.last_q_des = np.asarray(C.NOMINAL_QPOS_JOINTS, dtype=np.float64).copy()
         self._hold_t = np.zeros(C.N_LEGS)
+        """Time (s) each leg has waited at lift-off for the walk sequencer."""
+        self._deferred = np.zeros(C.N_LEGS, dtype=bool)
+        """Legs put back before lift-off in this control step."""
+        self.swung = np.zeros(C.N_LEGS, dtype=bool)
+        """Legs that have lifted off in the current walk period (sequencer)."""
+        self.period_order: tuple[int, ...] = sequencer.walk_order(gait_offsets(self.cfg.walk_gait))
+        """Lift-off order of the current walk period."""
+        self._last_swung: int | None = None
+        self.hold_timeouts = 0
+        """Lift-offs released by ``SequencerConfig.max_hold`` instead of by the trunk."""
         self._had_contact = np.zeros(C.N_LEGS, dtype=bool)
-        self._skip_rf_period = False
+        self.anchor = np.zeros(C.N_LEGS)
+        """World x (m) where each stance foot first touched the ground (``stance_anchor``)."""
+        self._anchored = np.zeros(C.N_LEGS, dtype=bool)
+        self.extension = np.zeros(C.N_LEGS)
+        """Leg lengthening (m) of the ground seeking (``ground_seek``)."""
+        self._steer_acc = np.zeros(C.N_LEGS)
+        self.x_des = 0.0
+        """Trunk reference (m) of the anchored stance sweep."""
+        self._v_prev = 0.0
+        self._rf_pending = False
+        """RF's swing of this walk period was deferred at the period start: its next lift-off
+        is that swing, not a new period."""
         self._hips = np.asarray(C.HIP_X, dtype=np.float64).copy()
 
     def reset(self, data: mujoco.MjData) -> None:
@@ -281,32 +332,37 @@ class ScriptedController:
         self._v += alpha * (float(data.qvel[0]) - self._v)
         self.new_period = False
         self._events = (np.zeros(C.N_LEGS, dtype=bool), np.zeros(C.N_LEGS, dtype=bool))
+        self._deferred = np.zeros(C.N_LEGS, dtype=bool)
         if self.halted:
             return False
         self._hips = robot.hip_positions(data, self.ids)[:, 0].copy()
-        hold = self._reach_hold_mask()
-        self.cpg.phase_rate = np.where(hold, 0.0, self._phase_lock())
+        self.cpg.phase_rate = self._phase_lock()
         self.cpg.step(self.dt, cfg.cpg_substeps)
         self._events = self.cpg.last_events
-        if hold.any():
-            self._clamp_held(hold)
         period = self.cpg.cfg.period
         if not self.stopping:
             self.x_ref += self.H_plan / period * self.dt
-        lag = float(
-            np.clip(self.x_ref - float(data.qpos[0]), -cfg.max_body_error, cfg.max_body_error)
-        )
+        x = float(data.qpos[0])
+        lag = float(np.clip(self.x_ref - x, -cfg.max_body_error, cfg.max_body_error))
         v = self.H_plan / period + cfg.body_gain * lag
         self.v_cmd = 0.0 if self.stopping else float(np.clip(v, 0.0, cfg.max_body_speed))
-        if not self.stopping and np.any(self._hold_t > 0.0):
-            self.v_cmd = max(self.v_cmd, cfg.reach_hold_speed)
+        gating = self._gating()
+        if gating:
+            self.v_cmd = self._walk_speed(data)
+        if cfg.max_trunk_accel > 0.0 and self.walk_period:
+            dv = cfg.max_trunk_accel * self.dt
+            self.v_cmd = float(np.clip(self.v_cmd, self._v_prev - dv, self._v_prev + dv))
         if cfg.stance_brake > 0.0:
             sweeping = self.vel_stance & (self.cpg.state[:, 1] >= 0.0)
             if sweeping.any():
                 room = float(np.min(self.stance_angle[sweeping])) + cfg.amplitude.max_amplitude
                 self.v_cmd *= float(np.clip(room / cfg.stance_brake, 0.0, 1.0))
-        if self._events[1][RF] and self._skip_rf_period:
-            self._skip_rf_period = False
+        self._v_prev = self.v_cmd
+        if gating:
+            self._gate_lift_offs(data)
+        if self._events[1][RF] and self._rf_pending:
+            self._rf_pending = False
+            self.swung[RF] = True
         elif self._events[1][RF]:
             self._propose(data, fmap)
             return True
@@ -324,9 +380,13 @@ class ScriptedController:
             if self.stopping:
                 self._stop_swings[i] = True
         self._swing_t += self.dt
+        self._seek_ground(data)
         if self.vel_stance.any():
             self._data = data
             self._sweep_stances()
+        else:
+            self.x_des = float(data.qpos[0])
+            self._anchored[:] = False
         self._retarget_swings(data)
         if self.stopping and self._stop_swings.all() and not swing_started.any():
             if np.all(self.cpg.state[:, 1] > 0.0):
@@ -378,7 +438,13 @@ class ScriptedController:
                     )
             else:
                 shift = self._frame_shift()
-                plan = plan_period(progress - shift, self.origins + shift, fmap.tracks, cfg.planner)
+                floor = None
+                if cfg.sequencer.enabled and cfg.follow_trunk > 0.0:
+                    x = float(data.qpos[0]) + max(self._v, 0.0) * cfg.follow_trunk
+                    floor = x - cfg.follow_back
+                plan = plan_period(
+                    progress - shift, self.origins + shift, fmap.tracks, cfg.planner, floor
+                )
         self.plan = plan
         self._proposal_progress = progress
         self.new_period = True
@@ -430,17 +496,23 @@ class ScriptedController:
                 plan.reason,
             )
         )
-        gait = "walk" if plan.gait != "trot" else "trot"
-        self.walk_period = gait == "walk"
+        self.walk_period = plan.gait != "trot"
+        gait = self.cfg.walk_gait if self.walk_period else "trot"
         if self.cfg.walk_pattern == "trot":
             gait = "trot"
         if gait != self.cpg.gait:
             self.cpg.set_gait(gait)
-            self.cpg.set_config(self.cfg.walk if gait == "walk" else self.cfg.trot)
+            self.cpg.set_config(self.cfg.trot if gait == "trot" else self.cfg.walk)
             if self.cfg.phase_reset_on_switch:
                 self._reset_early_swings()
-        if self.walk_period and self.cfg.reach_hold and not self.stopping:
-            self._hold_rf_for_reach()
+            if gait == "trot" and self.cfg.sequencer.enabled and not self.stopping:
+                self._trot_phases()
+        if self._gating():
+            self._start_walk_period(data)
+        else:
+            self.swung[:] = False
+            self._rf_pending = False
+            self._last_swung = None
         if self._velocity_stance():
             # Legs already in stance switch to the velocity sweep from the angle they are
             # commanded at now (continuous targets).
@@ -450,6 +522,172 @@ class ScriptedController:
                 self.stance_angle = np.where(new, leg_angles(self.last_q_des), self.stance_angle)
                 self.vel_stance |= new
         return steps
+
+    # ---- walk sequencing (frog_env.sequencer) -----------------------------------------------
+    def _gating(self) -> bool:
+        """Whether lift-offs are gated now: a walk period, sequencer on, not stopping."""
+        return self.walk_period and self.cfg.sequencer.enabled and not self.stopping
+
+    def _feet_down(self, data: mujoco.MjData) -> NDArray[np.bool_]:
+        """Feet touching the ground (touch force, or within 1.5 cm of it: in a four-foot
+        stance one foot often carries no load for a moment)."""
+        z = robot.foot_positions(data, self.ids)[:, 2]
+        touch = robot.foot_forces(data, self.ids) > CONTACT_FORCE
+        return touch | (z < C.FOOT_RADIUS + FOOT_DOWN_HEIGHT)
+
+    def _walk_order(self) -> tuple[int, ...]:
+        """Lift-off order of the current walk period (``sequencer.choose_order``)."""
+        return self.period_order
+
+    def _com_x(self, data: mujoco.MjData) -> float:
+        """World x (m) of the robot's centre of mass."""
+        return float(data.subtree_com[self.ids.trunk, 0])
+
+    def _walk_target(self, data: mujoco.MjData, leg: int) -> tuple[float, float]:
+        """``sequencer.trunk_target`` for ``leg``, from the measured feet and trunk; the feet
+        that bear are those in stance except ``leg``."""
+        feet = robot.foot_positions(data, self.ids)[:, 0]
+        needed = sequencer.trunk_needed(self.planned_footholds, self.cfg.sequencer)
+        bearing = self.cpg.state[:, 1] >= 0.0
+        bearing[leg] = False
+        x = float(data.qpos[0])
+        return sequencer.trunk_target(
+            leg, x, self._com_x(data) - x, feet, needed, bearing, self.cfg.sequencer
+        )
+
+    def _walk_speed(self, data: mujoco.MjData) -> float:
+        """Trunk speed of a gated walk (``sequencer.walk_trunk_speed``) for the leg in
+        swing, else the next one in turn."""
+        in_swing = self.cpg.state[:, 1] < 0.0
+        swinging = np.nonzero(in_swing)[0]
+        leg = (
+            int(swinging[0])
+            if len(swinging)
+            else sequencer.next_in_turn(self.swung, self._walk_order())
+        )
+        if leg is None:
+            return self.v_cmd
+        target, cap = self._walk_target(data, leg)
+        v = sequencer.walk_trunk_speed(
+            self.v_cmd, float(data.qpos[0]), target, cap, self.cfg.sequencer
+        )
+        return float(min(v, self.cfg.max_body_speed))
+
+    def _defer_lift_off(self, legs: NDArray[np.bool_]) -> None:
+        """Put ``legs`` back just before lift-off (phase pi - eps, still stance) and drop
+        their lift-off events: they wait there, foot on the ground."""
+        self._deferred |= legs
+        phi = np.where(legs, np.pi - HOLD_PHASE_MARGIN, self.cpg.phases())
+        r = np.hypot(self.cpg.state[:, 0], self.cpg.state[:, 1])
+        back = np.column_stack([r * np.cos(phi), r * np.sin(phi)])
+        self.cpg.state = np.where(legs[:, None], back, self.cpg.state)
+        stance_started, swing_started = self._events
+        self._events = (stance_started, swing_started & ~legs)
+
+    def _gate_lift_offs(self, data: mujoco.MjData) -> None:
+        """Apply the sequencer's gates to this step's lift-offs (a walk period).
+
+        RF's lift-off that would start the next period waits until every leg has swung in
+        this one; any other lift-off waits for its turn, for loaded support and for the
+        trunk (or ``max_hold``).
+        """
+        cfg = self.cfg.sequencer
+        _, swing_started = self._events
+        if not swing_started.any():
+            return
+        # Legs that crossed lift-off in this very step are decided here, not yet swinging.
+        in_swing = (self.cpg.state[:, 1] < 0.0) & ~swing_started
+        loaded = self._feet_down(data)
+        t_swing = np.pi / self.cpg.cfg.omega_swing
+        x = float(data.qpos[0])
+        order = self._walk_order()
+        defer = np.zeros(C.N_LEGS, dtype=bool)
+        for i in np.nonzero(swing_started)[0]:
+            others_swinging = in_swing & (np.arange(C.N_LEGS) != i)
+            support = sequencer.support_ready(i, others_swinging, loaded)
+            if i == RF and not self._rf_pending:
+                ok = bool(self.swung.all()) and support  # next period
+            else:
+                turn = sequencer.next_in_turn(self.swung, order) == i
+                target, _ = self._walk_target(data, int(i))
+                reach = x + max(self.v_cmd, 0.0) * t_swing >= target - cfg.gate_tolerance
+                if turn and support and not reach and self._hold_t[i] >= cfg.max_hold:
+                    reach = True
+                    self.hold_timeouts += 1
+                ok = turn and support and reach
+                if ok and i != RF:
+                    self.swung[i] = True
+                if ok:
+                    self._last_swung = int(i)
+            defer[i] = not ok
+        self._hold_t = np.where(defer, self._hold_t + self.dt, 0.0)
+        if defer.any():
+            self._defer_lift_off(defer)
+
+    def _trot_phases(self) -> None:
+        """At a walk -> trot switch (RF has just lifted off, the other feet are down): put
+        the oscillators on the trot pattern at once instead of leaving it to the coupling,
+        which needs 3-4 cycles. LH lifts off with RF; LF and RH go to the trot's mid-stance
+        (half a cycle behind RF). Their stance targets follow the velocity sweep until
+        lift-off (``vel_stance``), so no joint target jumps."""
+        state = self.cpg.state.copy()
+        in_stance = state[:, 1] >= 0.0
+        lf, lh, rh = (C.LEG_INDEX[leg] for leg in ("LF", "LH", "RH"))
+        if not np.all(in_stance[[lf, lh, rh]]):
+            return
+        r = np.hypot(state[:, 0], state[:, 1])
+        duty = self.cfg.trot.duty_factor
+        mid = np.pi * (duty - 0.5) / duty  # uniform phase duty - 1/2 of a cycle
+        state[lh] = state[RF]
+        for i in (lf, rh):
+            state[i] = (r[i] * np.cos(mid), r[i] * np.sin(mid))
+        self.cpg.state = state
+        # Stance legs keep their commanded angles (no jump of the hip target).
+        new = in_stance & ~self.vel_stance
+        new[lh] = False
+        self.stance_angle = np.where(new, leg_angles(self.last_q_des), self.stance_angle)
+        self.vel_stance |= new
+        self.vel_stance[lh] = False
+        stance_started, swing_started = self._events
+        swing_started = swing_started.copy()
+        swing_started[lh] = True
+        self._events = (stance_started, swing_started)
+
+    def _start_walk_period(self, data: mujoco.MjData) -> None:
+        """At the commit of a walk plan: RF has just lifted off. Legs already in swing keep
+        it as this period's swing; legs that lifted off in this very step wait (gated); RF
+        waits too if the trunk is not yet forward enough for its foothold."""
+        cfg = self.cfg.sequencer
+        in_swing = self.cpg.state[:, 1] < 0.0
+        _, swing_started = self._events
+        fresh = swing_started & (np.arange(C.N_LEGS) != RF)
+        feet = robot.foot_positions(data, self.ids)[:, 0]
+        # A leg already in swing lands where this plan wants it: its position counts as new.
+        start = np.where(in_swing & ~fresh, self.planned_footholds, feet)
+        start[RF] = feet[RF]
+        preferred = sequencer.walk_order(gait_offsets(self.cfg.walk_gait))
+        previous = self._last_swung if self.swung.any() else None
+        self.period_order = sequencer.choose_order(
+            start, self.planned_footholds, preferred, previous, cfg
+        )
+        self.swung = in_swing & ~fresh
+        self.swung[RF] = True
+        self._rf_pending = False
+        t_swing = np.pi / self.cfg.walk.omega_swing
+        x = float(data.qpos[0])
+        target, _ = self._walk_target(data, RF)
+        first = sequencer.next_in_turn(self.swung & (np.arange(C.N_LEGS) != RF), self.period_order)
+        rf_wait = first != RF or x + max(self.v_cmd, 0.0) * t_swing < target - cfg.gate_tolerance
+        if not rf_wait:
+            self._last_swung = RF
+        else:
+            fresh[RF] = True
+            self.swung[RF] = False
+            self._rf_pending = True
+            self.stance_angle[RF] = leg_angles(self.last_q_des)[RF]
+            self.vel_stance[RF] = True
+        if fresh.any():
+            self._defer_lift_off(fresh)
 
     def _phase_errors(self) -> FloatArray:
         """Timing error (cycles, [-0.5, 0.5)) of each leg against RF in the current gait."""
@@ -471,59 +709,6 @@ class ScriptedController:
         corr = -np.clip(cfg.phase_lock_gain * e, -lim, lim)  # cycles/s
         stance = self.cpg.state[:, 1] >= 0.0
         return np.where(stance, corr * np.pi / duty, 0.0)
-
-    def _reach_deficit(self) -> FloatArray:
-        """How far (m) each leg's planned foothold lies beyond the reach at touchdown."""
-        L = self.cfg.amplitude.leg_length
-        reach = L * np.sin(self.cfg.amplitude.max_amplitude) - self.cfg.reach_margin
-        t_swing = np.pi / self.cpg.cfg.omega_swing
-        hip_td = self._hips + max(self.v_cmd, 0.0) * t_swing
-        return self.planned_footholds - hip_td - reach
-
-    def _reach_hold_mask(self) -> NDArray[np.bool_]:
-        """Stance legs held before lift-off this control step (``reach_hold``)."""
-        in_stance = self.cpg.state[:, 1] >= 0.0
-        self._hold_t = np.where(in_stance, self._hold_t, 0.0)
-        if not (self.cfg.reach_hold and self.walk_period) or self.stopping:
-            self._hold_t[:] = 0.0
-            return np.zeros(C.N_LEGS, dtype=bool)
-        phi = self.cpg.phases()
-        near = in_stance & (phi > np.pi - 0.6) & (phi < np.pi)
-        near[RF] = near[RF] and self._hold_t[RF] > 0.0  # RF: only a hold begun in commit
-        hold = near & (self._reach_deficit() > 0.0) & (self._hold_t < self.cfg.max_reach_hold)
-        self._hold_t = np.where(hold, self._hold_t + self.dt, self._hold_t)
-        return hold
-
-    def _clamp_held(self, hold: NDArray[np.bool_]) -> None:
-        """Keep held legs at most at phase pi - 0.4 (still stance, before lift-off)."""
-        phi = self.cpg.phases()
-        y = self.cpg.state[:, 1]
-        late = hold & ((phi > np.pi - 0.4) | (y < 0.0))
-        if not late.any():
-            return
-        r = np.hypot(self.cpg.state[:, 0], self.cpg.state[:, 1])
-        back = np.column_stack([r * np.cos(np.pi - 0.4), r * np.sin(np.pi - 0.4)])
-        self.cpg.state = np.where(late[:, None], back, self.cpg.state)
-        stance_started, swing_started = self._events
-        self._events = (stance_started, swing_started & ~late)
-
-    def _hold_rf_for_reach(self) -> None:
-        """RF's walk foothold is only known at its lift-off: if out of reach, put RF back at
-        the end of its stance (``reach_hold``); its next lift-off does not start a period."""
-        if self._reach_deficit()[RF] <= 0.0:
-            return
-        phi = np.pi - 0.4
-        r = float(np.hypot(*self.cpg.state[RF]))
-        self.cpg.state = self.cpg.state.copy()
-        self.cpg.state[RF] = (r * np.cos(phi), r * np.sin(phi))
-        stance_started, swing_started = self._events
-        swing_started = swing_started.copy()
-        swing_started[RF] = False
-        self._events = (stance_started, swing_started)
-        self.stance_angle[RF] = leg_angles(self.last_q_des)[RF]
-        self.vel_stance[RF] = True
-        self._hold_t[RF] = self.dt
-        self._skip_rf_period = True
 
     def _reset_early_swings(self) -> None:
         """At a gait switch: legs that have just lifted off and are early in the new gait go
@@ -613,29 +798,72 @@ class ScriptedController:
 
     def _sweep_stances(self) -> None:
         """ "velocity" stance mode: every stance foot moves back relative to its hip at the
-        commanded trunk speed (plus the heading correction), integrated over one control
-        step; theta-_i is where the sweep has got to when the leg lifts off (eq. 6's k_H is
-        the integral of v_cmd over the stance)."""
+        commanded trunk speed (plus the heading correction); theta-_i is where the sweep has
+        got to when the leg lifts off (eq. 6's k_H is the integral of v_cmd over the stance).
+
+        With ``stance_anchor`` (default) the sweep is computed, not integrated per leg: one
+        trunk reference ``x_des`` advances at v_cmd (kept within ``anchor_lead`` of the
+        measured trunk) and each loaded foot's leg angle is the one that puts the foot at the
+        world x where it first touched the ground (its anchor) with the hip at the reference.
+        All stance legs then agree on where the trunk should be (no internal forces that rock
+        the trunk onto a diagonal), and a foot that loses load stays over its anchor instead
+        of drifting with the trunk.
+        """
         cfg = self.cfg.amplitude
         L = cfg.leg_length
         in_stance = self.cpg.state[:, 1] >= 0.0
         self.vel_stance &= in_stance
-        loaded = robot.foot_forces(self._data, self.ids) > CONTACT_FORCE
+        data = self._data
+        loaded = robot.foot_forces(data, self.ids) > CONTACT_FORCE
         self._had_contact = (self._had_contact | loaded) & in_stance
         # Before its first contact the foot keeps its landing angle (it comes down where the
         # swing put it); after that it sweeps even when briefly unloaded, so a foot that
         # bounces stays where it is on the ground instead of travelling with the trunk.
         stance = in_stance & self.vel_stance & self._had_contact
         t_stance = np.pi / self.cpg.cfg.omega_stance
-        speed = self.v_cmd + (0.0 if self.stopping else self.steer / t_stance)
-        offset = L * np.sin(self.stance_angle) - np.maximum(speed, 0.0) * self.dt
+        steer = 0.0 if self.stopping else self.steer / t_stance
         lim = np.sin(cfg.max_amplitude)
+        if self.cfg.stance_anchor:
+            feet = robot.foot_positions(data, self.ids)[:, 0]
+            new = stance & ~self._anchored
+            self.anchor = np.where(new, feet, self.anchor)
+            self._anchored = stance.copy()
+            self._steer_acc = np.where(stance, self._steer_acc + steer * self.dt, 0.0)
+            x = float(data.qpos[0])
+            lead = self.cfg.anchor_lead
+            self.x_des = float(
+                np.clip(self.x_des + max(self.v_cmd, 0.0) * self.dt, x - 2.0 * lead, x + lead)
+            )
+            hip_des = self._hips + (self.x_des - x) + self._steer_acc
+            offset = np.where(stance, self.anchor - hip_des, L * np.sin(self.stance_angle))
+        else:
+            speed = self.v_cmd + steer
+            offset = L * np.sin(self.stance_angle) - np.maximum(speed, 0.0) * self.dt
         hit = stance & (offset / L < -lim)
         self.clip_events += int(np.count_nonzero(hit))
         new = np.arcsin(np.clip(offset / L, -lim, lim))
         self.stance_angle = np.where(stance, new, self.stance_angle)
         tm = np.where(stance, -self.stance_angle, self.amps.theta_minus)
         self.amps = Amplitudes(self.amps.theta_plus, tm, self.amps.u, self.amps.clipped)
+
+    def _seek_ground(self, data: mujoco.MjData) -> None:
+        """Extension: a foot that should carry load (anchored velocity stance) but hangs in
+        the air lengthens its leg until it touches; loaded feet and swings relax back.
+
+        Four stiff position-controlled legs are a four-legged table: a 2 deg pitch or roll
+        lifts one foot by 2-3 cm and the trunk rests on the other three, or on a diagonal.
+        In a statically supported walk the foot left hanging is exactly the one the next
+        lift-off needs on the ground (``SequencerConfig``'s support check).
+        """
+        cfg = self.cfg
+        if not cfg.ground_seek:
+            return
+        z = robot.foot_positions(data, self.ids)[:, 2] - C.FOOT_RADIUS
+        loaded = robot.foot_forces(data, self.ids) > CONTACT_FORCE
+        seeking = self._anchored & ~loaded & (z > GROUND_SEEK_HEIGHT)
+        rate = np.where(seeking, cfg.seek_rate, -cfg.seek_relax_rate)
+        ext = self.extension + rate * self.dt
+        self.extension = np.clip(ext, 0.0, cfg.max_extension)
 
     def _retarget_swings(self, data: mujoco.MjData) -> None:
         """Eq. 7 / eq. 8 for every leg in swing, from the measured hip and trunk velocity."""
@@ -660,7 +888,11 @@ class ScriptedController:
                 self.planned_footholds[i] if not self.stopping else hips[i] + self._v * remaining[i]
             )
             self.targets[i] = target
-            v = self.v_cmd if self._velocity_stance() else self._v
+            v = (
+                self._v
+                if self.cfg.retarget_measured_speed
+                else (self.v_cmd if self._velocity_stance() else self._v)
+            )
             hip_td = hips[i] + v * remaining[i]
             nominal = L * np.sin(self.planned.theta_plus[i]) - self.planned.u[i]
             lim_c = (
@@ -691,6 +923,7 @@ class ScriptedController:
             cfg.joints,
             scale,
             stance_angle,
+            self.extension if self.extension.any() else None,
         )
 
     def _stance_angles(self, ahead: int) -> FloatArray | None:
@@ -717,6 +950,11 @@ class ScriptedController:
     def _torques(self, data: mujoco.MjData) -> FloatArray:
         q_des = self._targets_at(self.cpg.state, self._stance_angles(0))
         ahead = rk4_step(self.cpg.state, self.cpg.theta, self.cpg.cfg, self.dt)
+        # A leg waiting at lift-off (sequencer) stays put: its look-ahead would cross into
+        # the swing and the velocity/acceleration feed-forward would kick the foot off.
+        waiting = self._deferred
+        if waiting.any():
+            ahead = np.where(waiting[:, None], self.cpg.state, ahead)
         q_next = self._targets_at(ahead, self._stance_angles(1))
         q_prev = self._q_hist[-1] if self._q_hist else q_des
         qd_des = (q_next - q_prev) / (2 * self.dt)

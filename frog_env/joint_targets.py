@@ -45,11 +45,12 @@ class JointTargetConfig:
     paper neglects the AEP/PEP height difference, but with stiff position-controlled legs
     a few mm decide which feet carry the trunk: uncompensated, the trunk rocks onto the
     legs nearest the vertical."""
-    swing_reach: float = 1.0
+    swing_reach: float = 1.3
     """Extension: the swing's hip input is ``clip(-1 + reach (x + 1), -1, 1)``: with
     reach > 1 the leg reaches its forward amplitude before the end of the swing and the
     foot then comes down onto the foothold, instead of arriving and landing at once.
-    1.0 is the paper's x_i."""
+    1.0 is the paper's x_i. Default 1.3: with 1.0 long walk strides touched down 7-10 cm
+    short, the trunk's pitch bringing the ground up before the swing had reached forward."""
     lift_exponent: float = 1.0
     """Shape of the knee lift over the swing, ``knee_lift * (-y)**p``: p < 1 keeps the foot
     high for longer before it comes down (long strides), p = 1 is the paper's y_i."""
@@ -100,12 +101,14 @@ def joint_targets(
     cfg: JointTargetConfig,
     scale: float = 1.0,
     stance_angle: ArrayLike | None = None,
+    extension: ArrayLike | None = None,
 ) -> FloatArray:
     """The 8 joint targets (rad) for CPG state (4, 2); ``scale`` in [0, 1] fades the knee lift in.
 
     Only the knee lift is scaled: the hip amplitudes start at 0 (``Amplitudes.zeros``), so
     the leg angle starts continuous anyway, and scaling it made the first steps land up to
-    0.15 m short of their footholds.
+    0.15 m short of their footholds. ``extension`` (m, per leg) lengthens the levelled legs
+    (the controller's ground seeking); None or zeros leave them at the stance height.
     """
     s = np.asarray(state, dtype=np.float64)
     leg = hip_signal(shaped_hip_input(s[:, 0], s[:, 1], cfg), amps, amp_cfg)
@@ -123,14 +126,20 @@ def joint_targets(
         # keep the phase-driven stance profile for that leg.
         sa = np.asarray(stance_angle, dtype=np.float64)
         leg = np.where((s[:, 1] >= 0.0) & np.isfinite(sa), sa, leg)
-    base = level_knee(leg, cfg) if cfg.level_hips else cfg.knee_stance
+    base = level_knee(leg, cfg, extension) if cfg.level_hips else cfg.knee_stance
     knee = base + scale * (knee_angle(s[:, 1], cfg) - cfg.knee_stance)
     return joints_from_leg(leg, knee)
 
 
-def level_knee(leg_angle: ArrayLike, cfg: JointTargetConfig) -> FloatArray:
-    """Knee flexion (rad) that keeps the hip height of the stance knee at this leg angle."""
-    c = np.cos(0.5 * cfg.knee_stance) / np.cos(np.asarray(leg_angle, dtype=np.float64))
+def level_knee(
+    leg_angle: ArrayLike, cfg: JointTargetConfig, extension: ArrayLike | None = None
+) -> FloatArray:
+    """Knee flexion (rad) that keeps the hip height of the stance knee at this leg angle,
+    ``2 l cos(knee/2) cos(leg) = 2 l cos(knee_stance/2) + extension`` (l: thigh = shank)."""
+    c = np.cos(0.5 * cfg.knee_stance)
+    if extension is not None:
+        c = c + np.asarray(extension, dtype=np.float64) / (2.0 * C.THIGH_LENGTH)
+    c = c / np.cos(np.asarray(leg_angle, dtype=np.float64))
     return np.maximum(2.0 * np.arccos(np.clip(c, -1.0, 1.0)), cfg.min_knee)
 
 

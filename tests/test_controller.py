@@ -68,11 +68,6 @@ def test_impassable_strip_makes_the_robot_stop_before_it() -> None:
     assert np.all(feet < 2.0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known open problem (issue 3): long walk strides land short of the far edge, "
-    "so the baseline still puts a foot in the zone; remove this mark when it crosses",
-)
 def test_baseline_crosses_a_simple_layout() -> None:
     layout = Layout(4.0, "mark", (Obstacle(1.9, 2.05, 0.1, 0.5),))
     u, info, _ = run("frog_env/FrogCrossFoothold-v0", layout, 80)
