@@ -29,13 +29,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from frog_env import constants as C
-from frog_env import robot, sequencer
+from frog_env import intervals, robot, sequencer
 from frog_env.amplitude import AmplitudeConfig, Amplitudes, adjust
 from frog_env.control import ControlConfig, InverseDynamics, actuator_command
 from frog_env.cpg import CPG, CPGConfig, gait_offsets, normalised, rk4_step, uniform_phase
 from frog_env.joint_targets import JointTargetConfig, joint_targets, leg_angles
 from frog_env.perception import ForbiddenMap
-from frog_env.planner import Plan, PlannerConfig, blind_plan, plan_period
+from frog_env.planner import Plan, PlannerConfig, blind_plan, plan_period, steps_free
 from frog_env.sequencer import SequencerConfig
 
 FloatArray = NDArray[np.float64]
@@ -147,8 +147,10 @@ class ControllerConfig:
     ``_sweep_stances``)."""
     anchor_lead: float = 0.03
     """Largest distance (m) the anchored sweep's trunk reference may run ahead of the
-    measured trunk: the push the stance legs give it. Behind, it is not bounded: a trunk
-    that runs ahead of its reference is held back by the stance legs."""
+    measured trunk: the push the stance legs give it."""
+    anchor_lag: float = 0.06
+    """Largest distance (m) the reference may lag behind the measured trunk: a trunk that runs
+    ahead of it is braked by the stance legs, but not pulled back further than this."""
     ground_seek: bool = True
     """Extension: lengthen a stance leg whose foot hangs in the air (``_seek_ground``)."""
     seek_rate: float = 0.15
@@ -164,6 +166,9 @@ class ControllerConfig:
     left far behind the moving trunk. 0 disables it."""
     follow_back: float = 0.10
     """How far (m) behind its hip an unblocked foot may land in a walk (``follow_trunk``)."""
+    pre_walk_step_scale: float = 0.5
+    """Extension: a trot period followed by a walk uses this fraction of its steps, to slow
+    the trunk down before the walk (``_slow_before_walk``); 1 disables it."""
     max_trunk_accel: float = 0.6
     """Extension (m/s^2): rate limit of the commanded trunk speed in walk periods, so the
     stance legs brake the trunk from trot speed instead of stopping it dead (0: none)."""
@@ -275,6 +280,8 @@ class ScriptedController:
         """Time (s) each leg has waited at lift-off for the walk sequencer."""
         self._deferred = np.zeros(C.N_LEGS, dtype=bool)
         """Legs put back before lift-off in this control step."""
+        self._liftoff_x = np.asarray(C.HIP_X, dtype=np.float64).copy()
+        self._fmap: ForbiddenMap | None = None
         self.swung = np.zeros(C.N_LEGS, dtype=bool)
         """Legs that have lifted off in the current walk period (sequencer)."""
         self.period_order: tuple[int, ...] = sequencer.walk_order(gait_offsets(self.cfg.walk_gait))
@@ -336,6 +343,7 @@ class ScriptedController:
         if self.halted:
             return False
         self._hips = robot.hip_positions(data, self.ids)[:, 0].copy()
+        self._fmap = fmap
         self.cpg.phase_rate = self._phase_lock()
         self.cpg.step(self.dt, cfg.cpg_substeps)
         self._events = self.cpg.last_events
@@ -375,8 +383,10 @@ class ScriptedController:
         stance_started, swing_started = self._events
         for i in np.nonzero(stance_started)[0]:
             self._start_stance(int(i), data)
+        feet_x = robot.foot_positions(data, self.ids)[:, 0]
         for i in np.nonzero(swing_started)[0]:
             self._swing_t[i] = 0.0
+            self._liftoff_x[i] = feet_x[i]
             if self.stopping:
                 self._stop_swings[i] = True
         self._swing_t += self.dt
@@ -445,9 +455,39 @@ class ScriptedController:
                 plan = plan_period(
                     progress - shift, self.origins + shift, fmap.tracks, cfg.planner, floor
                 )
+                if plan.gait == "trot" and 0.0 < cfg.pre_walk_step_scale < 1.0:
+                    plan = self._slow_before_walk(plan, progress - shift, shift, fmap)
         self.plan = plan
         self._proposal_progress = progress
         self.new_period = True
+
+    def _slow_before_walk(
+        self, plan: Plan, progress: FloatArray, shift: FloatArray, fmap: ForbiddenMap
+    ) -> Plan:
+        """Extension: if the period after this trot would be a walk, trot this one with
+        shorter steps (``pre_walk_step_scale``), when those footholds are free too.
+
+        The walk's first swings cannot brake a trunk still moving at trot speed: with every
+        foot behind its hip nothing pushes it back, and it runs ahead of the feet."""
+        cfg = self.cfg
+        origins = self.origins + shift
+        after = plan_period(plan.progress, origins, fmap.tracks, cfg.planner)
+        if after.gait == "trot":
+            return plan
+        steps = np.asarray(plan.steps) * cfg.pre_walk_step_scale
+        if not steps_free(progress, origins, fmap.tracks, steps, cfg.planner):
+            return plan
+        steps.setflags(write=False)
+        progress_new = progress + steps
+        progress_new.setflags(write=False)
+        return dataclasses.replace(
+            plan,
+            steps=steps,
+            hip_displacement=float(np.mean(steps)),
+            progress=progress_new,
+            footholds=plan.footholds - np.asarray(plan.steps) + steps,
+            reason=plan.reason + "; shortened: a walk follows",
+        )
 
     def commit(self, data: mujoco.MjData, residual: FloatArray | None = None) -> FloatArray:
         """Accept the proposal plus a per-leg step residual (m); returns the steps used.
@@ -832,7 +872,9 @@ class ScriptedController:
             x = float(data.qpos[0])
             lead = self.cfg.anchor_lead
             self.x_des = float(
-                np.clip(self.x_des + max(self.v_cmd, 0.0) * self.dt, x - 2.0 * lead, x + lead)
+                np.clip(
+                    self.x_des + max(self.v_cmd, 0.0) * self.dt, x - self.cfg.anchor_lag, x + lead
+                )
             )
             hip_des = self._hips + (self.x_des - x) + self._steer_acc
             offset = np.where(stance, self.anchor - hip_des, L * np.sin(self.stance_angle))
@@ -865,6 +907,25 @@ class ScriptedController:
         ext = self.extension + rate * self.dt
         self.extension = np.clip(ext, 0.0, cfg.max_extension)
 
+    def _follow_trunk(self, leg: int, hip_td: float) -> None:
+        """Extension (walk): a swing whose planned foothold lies more than ``follow_back``
+        behind where its hip will be at touchdown lands there instead, if that point is
+        free and within A_max of the lift-off point (else at the near edge of the forbidden
+        interval in the way, if that is still ahead of the plan). The plan was made at the
+        period start; the trunk may have come forward since (a stride's trunk target, or
+        momentum from a trot), and a foot set down far behind it cannot hold it."""
+        cfg = self.cfg
+        planned = float(self.planned_footholds[leg])
+        floor = min(hip_td - cfg.follow_back, self._liftoff_x[leg] + cfg.planner.max_step)
+        if planned >= floor or self._fmap is None:
+            return
+        track = intervals.inflate(self._fmap.tracks[C.LEG_TRACK[leg]], cfg.planner.margin)
+        k = intervals.covering(track, floor)
+        if k >= 0:
+            floor = float(track[k, 0])
+        if floor > planned:
+            self.planned_footholds[leg] = floor
+
     def _retarget_swings(self, data: mujoco.MjData) -> None:
         """Eq. 7 / eq. 8 for every leg in swing, from the measured hip and trunk velocity."""
         cfg = self.cfg.amplitude
@@ -884,16 +945,18 @@ class ScriptedController:
         remaining = np.clip(t_swing - self._swing_t, 0.0, None)
         tp, u = self.amps.theta_plus.copy(), self.amps.u.copy()
         for i in np.nonzero(in_swing)[0]:
-            target = (
-                self.planned_footholds[i] if not self.stopping else hips[i] + self._v * remaining[i]
-            )
-            self.targets[i] = target
             v = (
                 self._v
                 if self.cfg.retarget_measured_speed
                 else (self.v_cmd if self._velocity_stance() else self._v)
             )
             hip_td = hips[i] + v * remaining[i]
+            if self._gating() and self.cfg.follow_trunk > 0.0:
+                self._follow_trunk(int(i), hip_td)
+            target = (
+                self.planned_footholds[i] if not self.stopping else hips[i] + self._v * remaining[i]
+            )
+            self.targets[i] = target
             nominal = L * np.sin(self.planned.theta_plus[i]) - self.planned.u[i]
             lim_c = (
                 self.cfg.max_foothold_correction_walk

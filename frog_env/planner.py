@@ -205,11 +205,15 @@ def edge_steps(blocked: FloatArray, progress: float, ideal: float) -> tuple[floa
     """(O_i1, O_i2) of Algorithm 1, line 24: steps (m) to the near and far edges of the
     forbidden interval covering ``ideal``, from the foot at ``progress``.
 
-    ``O_i1`` is clamped to 0 when the foot already stands inside that interval. The full
+    ``O_i1`` is clamped to 0 when the foot already stands inside that interval or at its
+    near edge (within ``LEVEL_TOLERANCE``, rounding). The full
     map is used, not only k_D_i, so a long strip gives ``O_i2 > A_max``.
     """
     lo, hi = blocked[intervals.covering(blocked, ideal)]
-    return max(float(lo) - progress, 0.0), float(hi) - progress
+    o1 = float(lo) - progress
+    # A foot at the near edge (up to rounding) has O_i1 = 0: line 26's "min != 0" then lets
+    # line 30 stop the robot instead of stepping 1e-17 m forever.
+    return (o1 if o1 > LEVEL_TOLERANCE else 0.0), float(hi) - progress
 
 
 def stride_step(o1: float, o2: float, cfg: PlannerConfig) -> float:
@@ -237,8 +241,6 @@ def _walk_step(
     else:
         ideal = progress + cfg.step_length + lag
     o1, o2 = edge_steps(blocked, progress, ideal)
-    if o1 <= cfg.edge_clearance + 1e-6:
-        o1 = 0.0  # within the clearance of the near edge counts as standing at it
     lo, hi = blocked[intervals.covering(blocked, ideal)]
     if min(o1, o2) > cfg.max_step:
         # Interpretation: the whole forbidden interval lies beyond reach; the ideal foothold
@@ -273,7 +275,9 @@ def _edge_clearance(
     if step == max(o1, o2):
         moved = min(step + c, cfg.max_step)
     elif step == min(o1, o2):
-        moved = max(step - c, 0.0)
+        if step <= c + 1e-9:
+            return step  # the last bit to the edge itself: the stride (or stop) comes next
+        moved = step - c
     else:
         return step
     return moved if intervals.covering(blocked, progress + moved) < 0 else step
@@ -416,6 +420,21 @@ def _stop_reason(
         f"(world x, inflated by {cfg.margin:.3f} m); step {step:.3f} m > A_max = "
         f"{cfg.max_step:.3f} m"
     )
+
+
+def steps_free(
+    progress: ArrayLike,
+    origins: ArrayLike,
+    forbidden: tuple[ArrayLike, ArrayLike],
+    steps: ArrayLike,
+    cfg: PlannerConfig | None = None,
+) -> bool:
+    """True if every foothold ``progress + steps`` is outside the inflated forbidden
+    intervals of its track (edges count as free)."""
+    cfg = PlannerConfig() if cfg is None else cfg
+    blocked = foot_frame_forbidden(forbidden, _as_legs(origins, "origins"), cfg.margin)
+    target = _as_legs(progress, "progress") + _as_legs(steps, "steps")
+    return all(intervals.covering(blocked[i], float(target[i])) < 0 for i in range(N_LEGS))
 
 
 def blind_plan(
