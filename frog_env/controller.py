@@ -362,6 +362,12 @@ class ScriptedController:
             self.v_cmd = float(np.clip(self.v_cmd, self._v_prev - dv, self._v_prev + dv))
         if cfg.stance_brake > 0.0:
             sweeping = self.vel_stance & (self.cpg.state[:, 1] >= 0.0)
+            if gating:
+                # The leg about to lift off does not bear the trunk any more: the trunk may
+                # come forward over it (that is what a stride waits for).
+                nxt = sequencer.next_in_turn(self.swung, self._walk_order())
+                if nxt is not None:
+                    sweeping[nxt] = False
             if sweeping.any():
                 room = float(np.min(self.stance_angle[sweeping])) + cfg.amplitude.max_amplitude
                 self.v_cmd *= float(np.clip(room / cfg.stance_brake, 0.0, 1.0))
@@ -598,7 +604,8 @@ class ScriptedController:
     def _walk_speed(self, data: mujoco.MjData) -> float:
         """Trunk speed of a gated walk (``sequencer.walk_trunk_speed``) for the leg in
         swing, else the next one in turn."""
-        in_swing = self.cpg.state[:, 1] < 0.0
+        # Legs that crossed lift-off in this step are not swinging yet (the gates decide).
+        in_swing = (self.cpg.state[:, 1] < 0.0) & ~self._events[1]
         swinging = np.nonzero(in_swing)[0]
         leg = (
             int(swinging[0])

@@ -357,7 +357,7 @@ def plan_period(
     if cfg.support_spread is not None:
         steps = support_steps(steps, progress, origin, blocked, set(blockers), cfg, trunk_floor)
     for i in order:  # lines 34-35
-        if steps[i] > cfg.max_step:
+        if steps[i] > cfg.max_step + LEVEL_TOLERANCE:
             reason = _stop_reason(i, steps[i], blockers.get(i), origin[i], lag[i], cfg)
             return _make_plan(np.zeros(N_LEGS), "stop", progress, origin, reason, lag, lag_sq)
     if blockers:
@@ -389,7 +389,7 @@ def support_steps(
     assert cfg.support_spread is not None
     hips = np.asarray(HIP_X, dtype=np.float64)
     out = np.array(steps, dtype=np.float64)
-    if np.any(out > cfg.max_step):
+    if np.any(out > cfg.max_step + LEVEL_TOLERANCE):
         return out  # a stop: nothing to support
     p_new = origins + progress + out - hips
     floor = float(np.max(p_new)) - cfg.support_spread

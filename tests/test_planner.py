@@ -309,7 +309,7 @@ def test_plan_properties(
     if plan.stop:
         np.testing.assert_array_equal(plan.steps, 0.0)
         return
-    assert np.all(plan.steps <= cfg.max_step + 1e-12)
+    assert np.all(plan.steps <= cfg.max_step + 1e-9)  # LEVEL_TOLERANCE: rounding
     assert feet_free(forbidden, plan.footholds), (plan.footholds, plan.reason)
     if plan.gait == "trot":
         np.testing.assert_allclose(plan.steps, cfg.step_length)
