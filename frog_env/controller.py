@@ -166,7 +166,7 @@ class ControllerConfig:
     left far behind the moving trunk. 0 disables it."""
     follow_back: float = 0.10
     """How far (m) behind its hip an unblocked foot may land in a walk (``follow_trunk``)."""
-    pre_walk_step_scale: float = 0.5
+    pre_walk_step_scale: float = 0.75
     """Extension: a trot period followed by a walk uses this fraction of its steps, to slow
     the trunk down before the walk (``_slow_before_walk``); 1 disables it."""
     max_trunk_accel: float = 0.6
@@ -345,6 +345,8 @@ class ScriptedController:
         self._hips = robot.hip_positions(data, self.ids)[:, 0].copy()
         self._fmap = fmap
         self.cpg.phase_rate = self._phase_lock()
+        if self._gating() and self.cfg.sequencer.hurry > 0.0:
+            self.cpg.phase_rate = self.cpg.phase_rate + self._hurry(data)
         self.cpg.step(self.dt, cfg.cpg_substeps)
         self._events = self.cpg.last_events
         period = self.cpg.cfg.period
@@ -619,6 +621,29 @@ class ScriptedController:
             self.v_cmd, float(data.qpos[0]), target, cap, self.cfg.sequencer
         )
         return float(min(v, self.cfg.max_body_speed))
+
+    def _hurry(self, data: mujoco.MjData) -> FloatArray:
+        """Extra phase speed (rad/s) for the leg whose turn it is, while its gates are open
+        but its oscillator has not reached lift-off yet (``SequencerConfig.hurry``).
+
+        The period's order need not be the CPG's rhythm (a stride may go last); without this
+        the leg in turn would wait for its phase while the trunk moves on and every foot
+        falls behind. Its stance targets follow the velocity sweep, not the phase, so a
+        faster stance phase moves no joint."""
+        extra = np.zeros(C.N_LEGS)
+        nxt = sequencer.next_in_turn(self.swung, self._walk_order())
+        if nxt is None or self.cpg.state[nxt, 1] < 0.0 or not self.vel_stance[nxt]:
+            return extra
+        in_swing = self.cpg.state[:, 1] < 0.0
+        if not sequencer.support_ready(nxt, in_swing, self._feet_down(data)):
+            return extra
+        target, _ = self._walk_target(data, nxt)
+        t_swing = np.pi / self.cpg.cfg.omega_swing
+        x = float(data.qpos[0])
+        if x + max(self.v_cmd, 0.0) * t_swing < target - self.cfg.sequencer.gate_tolerance:
+            return extra
+        extra[nxt] = self.cfg.sequencer.hurry * self.cpg.cfg.omega_stance
+        return extra
 
     def _defer_lift_off(self, legs: NDArray[np.bool_]) -> None:
         """Put ``legs`` back just before lift-off (phase pi - eps, still stance) and drop

@@ -79,6 +79,9 @@ class SequencerConfig:
     back_reach: float = 0.23
     """How far (m) a bearing foot may end up behind its hip when the trunk moves forward for
     a swing: the hip-amplitude reach ``L sin(theta_max)`` (0.26 m) less a margin."""
+    hurry: float = 2.0
+    """Extra stance phase speed, as a multiple of omega_stance, of the leg whose turn it is
+    once its gates are open (the controller's ``_hurry``); 0: it waits for its phase."""
     max_hold: float = 2.0
     """Longest wait (s) of one lift-off for the trunk; then the leg swings anyway (the
     planner's walk may ask for a stride the stance legs cannot make room for)."""
@@ -91,6 +94,7 @@ class SequencerConfig:
             "max_trunk_speed",
             "stability_margin",
             "back_reach",
+            "hurry",
             "max_hold",
         ):
             value = getattr(self, name)
