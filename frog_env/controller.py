@@ -573,8 +573,14 @@ class ScriptedController:
 
     # ---- walk sequencing (frog_env.sequencer) -----------------------------------------------
     def _gating(self) -> bool:
-        """Whether lift-offs are gated now: a walk period, sequencer on, not stopping."""
-        return self.walk_period and self.cfg.sequencer.enabled and not self.stopping
+        """Whether lift-offs are gated now: a walk period run with a walk rhythm (not
+        ``walk_pattern="trot"``), sequencer on, not stopping."""
+        return (
+            self.walk_period
+            and self.cpg.gait != "trot"
+            and self.cfg.sequencer.enabled
+            and not self.stopping
+        )
 
     def _feet_down(self, data: mujoco.MjData) -> NDArray[np.bool_]:
         """Feet touching the ground (touch force, or within 1.5 cm of it: in a four-foot
