@@ -40,27 +40,26 @@ periodic evaluations included:
 ===================== ========= ======= ===== ========= ======== ======== ================
 id                    timesteps n_steps batch eval_freq eval eps log std  wall time
 ===================== ========= ======= ===== ========= ======== ======== ================
-FrogCrossFoothold-v0  12 000    128     64    2 000     8        -3.0     635 s (measured)
+FrogCrossFoothold-v0  12 000    128     64    2 000     8        -3.0     635-771 s (measured)
 FrogCrossAmplitude-v0 150 000   1 024   256   25 000    4        -1.0     535 s (measured)
 FrogCross-v0          300 000   1 024   256   50 000    4        -1.0     302 s (measured)
 ===================== ========= ======= ===== ========= ======== ======== ================
 
 Every id also defaults to ``--env-kwargs '{"fall_penalty": 300.0}'`` (:data:`TRAIN_ENV_KWARGS`).
 
-FrogCrossFoothold-v0: one env step is a whole gait period (25-60 ms of CPU, ~21 steps/s
-with 2 envs and the PPO updates); 12k steps (~350 episodes) plus 8 evaluations of 8
-validation episodes took 635 s, which leaves room for a gait period up to ~40 % costlier
-within 15 minutes. What it learns, measured with the scripted controller of 2026-12-14
-(being retuned): validation return -170 at t = 0 (close to the scripted baseline: SB3
-initialises the action head with gain 0.01, so actions start near 0) and -237 at the end,
-with evaluations in between ranging from -283 to -141: no measurable improvement, the
-curve is dominated by all-or-nothing falls (-300). The reason is the controller's
-sensitivity to per-leg residuals: a constant +2 cm residual on one diagonal pair (LF, RH)
-makes the robot fall within 6 periods on flat ground, and i.i.d. N(0, 3 cm) residuals make
-one flat crossing in three fall (equal residuals on all four legs are harmless), so PPO's
-exploration mostly produces falls; hence the small initial action std (e^-3 = 0.05, 5 mm)
-and the fall penalty above the ~100 that an episode's violations cost (with the env's 50,
-PPO learnt to fall early). Re-measure when the controller changes.
+FrogCrossFoothold-v0: one env step is a whole gait period (25-60 ms of CPU, ~15-20 steps/s
+with 2 envs and the PPO updates); 12k steps (~300 episodes) plus 8 evaluations of 8
+validation episodes took 635 s with the controller of the morning of 2026-12-14 and 771 s
+with the sequenced walk of the evening (the machine's other vCPU busy), within 15 minutes.
+What it learns, measured with that sequenced-walk controller: validation success 0.625 and
+return -7 at t = 0 (SB3 initialises the action head with gain 0.01, so actions start near
+0, i.e. near the scripted baseline), then 0.25-0.625 (returns -43 to -155) at the later
+evaluations: no measurable improvement. The curve is dominated by all-or-nothing falls
+(-300) and the 8-episode evaluations are noisy. The controller is sensitive to per-leg
+residuals (a constant +2 cm on one diagonal pair made the earlier trot fall within 6 periods
+on flat ground), so PPO's exploration mostly produces falls; hence the small initial action
+std (e^-3 = 0.05, 5 mm) and the fall penalty above the ~100 that an episode's violations
+cost (with the env's 50, PPO learnt to fall early). Re-measure when the controller changes.
 """
 
 from __future__ import annotations
