@@ -32,7 +32,7 @@ from frog_env import constants as C
 from frog_env import intervals, robot, sequencer
 from frog_env.amplitude import AmplitudeConfig, Amplitudes, adjust
 from frog_env.control import ControlConfig, InverseDynamics, actuator_command
-from frog_env.cpg import CPG, CPGConfig, gait_offsets, normalised, rk4_step, uniform_phase
+from frog_env.cpg import CPG, CPGConfig, gait_offsets, normalised, rk4_step
 from frog_env.joint_targets import JointTargetConfig, joint_targets, leg_angles
 from frog_env.perception import ForbiddenMap
 from frog_env.planner import Plan, PlannerConfig, blind_plan, plan_period, steps_free
@@ -71,10 +71,6 @@ class ControllerConfig:
     RF -> LH -> RH -> LF, or "crawl" (default, extension), the lateral sequence
     RF -> LH -> LF -> RH, in which the trunk can keep the centre of mass inside the support
     triangle while only moving forward (``frog_env.sequencer``)."""
-    walk_pattern: Literal["walk", "trot"] = "walk"
-    """Leg timing of the planner's walk periods: "walk" (the paper's four-beat sequence
-    RF -> LH -> RH -> LF) or "trot" (the same per-leg steps, with the diagonal-pair timing
-    of the trot)."""
     mode: Literal["planner", "blind"] = "planner"
     """"blind": CPG trot with S_i = A everywhere (no planner), a leaderboard entry."""
     cpg_substeps: int = 4
@@ -105,11 +101,11 @@ class ControllerConfig:
     body_gain: float = 1.0
     """Feedback gain (1/s) of the trunk position on the commanded stance speed."""
     max_body_speed: float = 0.6
+    """Limit (m/s) of the commanded stance speed."""
     max_body_error: float = 0.05
+    """The trunk position error (m) is clipped to this before the feedback gain."""
     body_offset: float = 0.0
     """Trunk reference ahead of the mean of (foothold - hip offset) at a period start (m)."""
-    """The trunk position error (m) is clipped to this before the feedback gain."""
-    """Limit (m/s) of the commanded stance speed."""
     velocity_time_constant: float = 0.4
     """Filter time constant (s) of the trunk velocity used to predict the hip at touchdown."""
     trot_stagger: bool = True
@@ -120,23 +116,6 @@ class ControllerConfig:
     """Extension: a foot on the ground whose realised foothold is within this distance (m) of
     the one planned for it counts as standing on the planned one in k-1_L_i, so placement
     errors below the planner's margin neither accumulate nor trigger posture walks."""
-    phase_lock_gain: float = 0.0
-    """Extension (1/s): explicit phase control. Every leg's time-uniform phase
-    (``cpg.uniform_phase``) is compared with RF's and the current gait's offsets; a leg in
-    stance is slowed down or sped up by ``gain x error`` (cycles/s). The coupling of eqs 1-2
-    alone (K = 0.5) needs 3-4 cycles after a trot <-> walk switch, so the first walk periods
-    ran with overlapping swings. Acting only in stance never moves a swing leg, and in the
-    velocity stance mode the stance hip target does not depend on the phase, so the joint
-    targets stay continuous. 0 disables it (the paper's CPG)."""
-    phase_lock_max: float = 0.5
-    """Largest phase-speed change of a stance leg, as a fraction of its nominal speed."""
-    phase_lock_deadband: float = 0.1
-    """Timing errors (cycles) below this are left to the coupling: with omega_stance !=
-    omega_swing the coupled lock itself sits a few hundredths of a cycle off the offsets."""
-    phase_reset_on_switch: bool = False
-    """Extension: at a gait switch, a leg that has just lifted off but is early in the new
-    pattern is put back at the end of its stance (its foot is still on the ground), so it
-    waits for its turn instead of swinging together with RF."""
     sequencer: SequencerConfig = field(default_factory=SequencerConfig)
     """Extension: gated walk lift-offs (one leg at a time in the paper's order, each once per
     period, after the trunk has come forward enough for its foothold); see
@@ -344,9 +323,10 @@ class ScriptedController:
             return False
         self._hips = robot.hip_positions(data, self.ids)[:, 0].copy()
         self._fmap = fmap
-        self.cpg.phase_rate = self._phase_lock()
         if self._gating() and self.cfg.sequencer.hurry > 0.0:
-            self.cpg.phase_rate = self.cpg.phase_rate + self._hurry(data)
+            self.cpg.phase_rate = self._hurry(data)
+        else:
+            self.cpg.phase_rate = np.zeros(C.N_LEGS)
         self.cpg.step(self.dt, cfg.cpg_substeps)
         self._events = self.cpg.last_events
         period = self.cpg.cfg.period
@@ -546,13 +526,9 @@ class ScriptedController:
         )
         self.walk_period = plan.gait != "trot"
         gait = self.cfg.walk_gait if self.walk_period else "trot"
-        if self.cfg.walk_pattern == "trot":
-            gait = "trot"
         if gait != self.cpg.gait:
             self.cpg.set_gait(gait)
             self.cpg.set_config(self.cfg.trot if gait == "trot" else self.cfg.walk)
-            if self.cfg.phase_reset_on_switch:
-                self._reset_early_swings()
             if gait == "trot" and self.cfg.sequencer.enabled and not self.stopping:
                 self._trot_phases()
         if self._gating():
@@ -573,8 +549,8 @@ class ScriptedController:
 
     # ---- walk sequencing (frog_env.sequencer) -----------------------------------------------
     def _gating(self) -> bool:
-        """Whether lift-offs are gated now: a walk period run with a walk rhythm (not
-        ``walk_pattern="trot"``), sequencer on, not stopping."""
+        """Whether lift-offs are gated now: a walk period run with a walk rhythm, the
+        sequencer on, not stopping."""
         return (
             self.walk_period
             and self.cpg.gait != "trot"
@@ -766,45 +742,6 @@ class ScriptedController:
             self.vel_stance[RF] = True
         if fresh.any():
             self._defer_lift_off(fresh)
-
-    def _phase_errors(self) -> FloatArray:
-        """Timing error (cycles, [-0.5, 0.5)) of each leg against RF in the current gait."""
-        cpg = self.cpg
-        psi = uniform_phase(cpg.phases(), cpg.cfg.duty_factor)
-        o = np.asarray(gait_offsets(cpg.gait))
-        e = psi - psi[RF] + (o - o[RF])
-        return np.mod(e + 0.5, 1.0) - 0.5
-
-    def _phase_lock(self) -> FloatArray:
-        """Extra phase speed (rad/s) of each leg: the explicit phase control (see config)."""
-        cfg = self.cfg
-        if cfg.phase_lock_gain <= 0.0:
-            return np.zeros(C.N_LEGS)
-        e = self._phase_errors()
-        period, duty = self.cpg.cfg.period, self.cpg.cfg.duty_factor
-        lim = cfg.phase_lock_max / period
-        e = np.sign(e) * np.maximum(np.abs(e) - cfg.phase_lock_deadband, 0.0)
-        corr = -np.clip(cfg.phase_lock_gain * e, -lim, lim)  # cycles/s
-        stance = self.cpg.state[:, 1] >= 0.0
-        return np.where(stance, corr * np.pi / duty, 0.0)
-
-    def _reset_early_swings(self) -> None:
-        """At a gait switch: legs that have just lifted off and are early in the new gait go
-        back to the end of their stance (see ``phase_reset_on_switch``)."""
-        e = self._phase_errors()
-        _, swing_started = self._events
-        y = self.cpg.state[:, 1]
-        back = (y < 0.0) & (y > -0.3) & (e > 0.05) & (np.arange(C.N_LEGS) != RF)
-        if not back.any():
-            return
-        phi = np.where(back, np.pi - 0.02, self.cpg.phases())
-        r = np.hypot(self.cpg.state[:, 0], self.cpg.state[:, 1])
-        fixed = np.column_stack([r * np.cos(phi), r * np.sin(phi)])
-        self.cpg.state = np.where(back[:, None], fixed, self.cpg.state)
-        self._events = (self._events[0], swing_started & ~back)
-        # Their stance continues in the velocity sweep from the angle commanded now.
-        self.stance_angle = np.where(back, leg_angles(self.last_q_des), self.stance_angle)
-        self.vel_stance |= back
 
     def _plan_amplitudes(self, steps: FloatArray) -> None:
         """Eqs 6-7 (+ the H rules and eq. 8's u) for this period, in the hip frame.
