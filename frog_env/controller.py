@@ -901,6 +901,20 @@ class ScriptedController:
         if floor > planned:
             self.planned_footholds[leg] = floor
 
+    def _stop_foothold(self, leg: int, hip_td: float) -> float:
+        """Where a swing caught by a stop plan lands: under its hip at touchdown, unless that
+        is forbidden; then at the near (rear) edge of the inflated interval in the way,
+        pulled back by ``planner.edge_clearance``. Without this a foot set down under a hip
+        that has passed a strip's edge lands in the strip."""
+        if self._fmap is None:
+            return hip_td
+        planner = self.cfg.planner
+        track = intervals.inflate(self._fmap.tracks[C.LEG_TRACK[leg]], planner.margin)
+        k = intervals.covering(track, hip_td)
+        if k < 0:
+            return hip_td
+        return float(track[k, 0]) - planner.edge_clearance
+
     def _retarget_swings(self, data: mujoco.MjData) -> None:
         """Eq. 7 / eq. 8 for every leg in swing, from the measured hip and trunk velocity."""
         cfg = self.cfg.amplitude
@@ -929,7 +943,9 @@ class ScriptedController:
             if self._gating() and self.cfg.follow_trunk > 0.0:
                 self._follow_trunk(int(i), hip_td)
             target = (
-                self.planned_footholds[i] if not self.stopping else hips[i] + self._v * remaining[i]
+                self.planned_footholds[i]
+                if not self.stopping
+                else self._stop_foothold(int(i), hip_td)
             )
             self.targets[i] = target
             nominal = L * np.sin(self.planned.theta_plus[i]) - self.planned.u[i]

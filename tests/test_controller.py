@@ -101,3 +101,19 @@ def test_legs_in_stance_share_the_trunk_weight() -> None:
     two = np.array([True, False, False, True])
     tau2 = ctl.id_model.torques(u.data, np.zeros(8), two)
     assert abs(tau2[1]) > 1.5 * abs(tau4[1])
+
+
+def test_a_swing_caught_by_a_stop_lands_behind_the_strip_not_under_its_hip() -> None:
+    """A stop retargets a swing under its hip; if that ground is forbidden the foot goes to
+    ``edge_clearance`` behind the (inflated) strip instead."""
+    from frog_env.perception import ForbiddenMap
+
+    u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
+    ctl = u.controller
+    track = np.array([[1.0, 2.0]])
+    ctl._fmap = ForbiddenMap((track, track))
+    planner = ctl.cfg.planner
+    assert ctl._stop_foothold(0, 0.5) == 0.5  # free ground: under the hip
+    edge = 1.0 - planner.margin - planner.edge_clearance
+    assert ctl._stop_foothold(0, 1.5) == pytest.approx(edge)
+    assert ctl._stop_foothold(0, 1.0 - planner.margin / 2) == pytest.approx(edge)
