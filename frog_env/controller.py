@@ -124,6 +124,11 @@ class ControllerConfig:
     """Extension: compute the velocity-mode stance sweep from each foot's touchdown point
     and one trunk reference instead of integrating every leg's angle on its own (see
     ``_sweep_stances``)."""
+    hold_landing: bool = True
+    """Extension (anchored stance): a foot whose swing has ended before it touched the
+    ground keeps its world x (and seeks the ground) instead of its leg angle, with which it
+    moved forward with the trunk and came down ahead of its foothold, often in the zone
+    behind whose edge it was planned."""
     anchor_lead: float = 0.03
     """Largest distance (m) the anchored sweep's trunk reference may run ahead of the
     measured trunk: the push the stance legs give it."""
@@ -272,6 +277,7 @@ class ScriptedController:
         self.anchor = np.zeros(C.N_LEGS)
         """World x (m) where each stance foot first touched the ground (``stance_anchor``)."""
         self._anchored = np.zeros(C.N_LEGS, dtype=bool)
+        self._pending = np.zeros(C.N_LEGS, dtype=bool)
         self.extension = np.zeros(C.N_LEGS)
         """Leg lengthening (m) of the ground seeking (``ground_seek``)."""
         self._steer_acc = np.zeros(C.N_LEGS)
@@ -385,6 +391,7 @@ class ScriptedController:
         else:
             self.x_des = float(data.qpos[0])
             self._anchored[:] = False
+            self._pending[:] = False
         self._retarget_swings(data)
         if self.stopping and self._stop_swings.all() and not swing_started.any():
             if np.all(self.cpg.state[:, 1] > 0.0):
@@ -835,14 +842,22 @@ class ScriptedController:
         # swing put it); after that it sweeps even when briefly unloaded, so a foot that
         # bounces stays where it is on the ground instead of travelling with the trunk.
         stance = in_stance & self.vel_stance & self._had_contact
+        # A foot whose swing has ended but that has not touched yet (the trunk is high or
+        # pitched) holds its world x instead of its leg angle (``hold_landing``): with the
+        # angle it travels with the trunk and comes down ahead of its foothold.
+        pending = in_stance & self.vel_stance & ~self._had_contact
+        if not (self.cfg.hold_landing and self.cfg.stance_anchor):
+            pending[:] = False
         t_stance = np.pi / self.cpg.cfg.omega_stance
         steer = 0.0 if self.stopping else self.steer / t_stance
         lim = np.sin(cfg.max_amplitude)
         if self.cfg.stance_anchor:
             feet = robot.foot_positions(data, self.ids)[:, 0]
-            new = stance & ~self._anchored
+            held = stance | pending
+            new = (stance & ~self._anchored) | (pending & ~self._pending)
             self.anchor = np.where(new, feet, self.anchor)
             self._anchored = stance.copy()
+            self._pending = pending
             self._steer_acc = np.where(stance, self._steer_acc + steer * self.dt, 0.0)
             x = float(data.qpos[0])
             lead = self.cfg.anchor_lead
@@ -852,7 +867,10 @@ class ScriptedController:
                 )
             )
             hip_des = self._hips + (self.x_des - x) + self._steer_acc
-            offset = np.where(stance, self.anchor - hip_des, L * np.sin(self.stance_angle))
+            # A pending foot bears nothing: it is placed over its anchor from the measured hip.
+            hip_at = np.where(pending, self._hips, hip_des)
+            offset = np.where(held, self.anchor - hip_at, L * np.sin(self.stance_angle))
+            stance = held
         else:
             speed = self.v_cmd + steer
             offset = L * np.sin(self.stance_angle) - np.maximum(speed, 0.0) * self.dt
@@ -877,7 +895,7 @@ class ScriptedController:
             return
         z = robot.foot_positions(data, self.ids)[:, 2] - C.FOOT_RADIUS
         loaded = robot.foot_forces(data, self.ids) > CONTACT_FORCE
-        seeking = self._anchored & ~loaded & (z > GROUND_SEEK_HEIGHT)
+        seeking = (self._anchored | self._pending) & ~loaded & (z > GROUND_SEEK_HEIGHT)
         rate = np.where(seeking, cfg.seek_rate, -cfg.seek_relax_rate)
         ext = self.extension + rate * self.dt
         self.extension = np.clip(ext, 0.0, cfg.max_extension)
