@@ -1,7 +1,7 @@
 """Reward terms and episode-end tests, pure functions of the measured quantities.
 
 Every term is rounded to a multiple of ``2**-QUANTUM_BITS`` (about 1e-9) and limited to
-``+-MAX_TERM``, so the sum of the four terms is exact in floating point, whatever the
+``+-MAX_TERM``, so the sum of the five terms is exact in floating point, whatever the
 order: ``reward == sum(info[k] for k in reward keys)`` holds bit for bit in any order.
 """
 
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 QUANTUM_BITS = 30
 """Terms are multiples of 2**-30 (9.3e-10)."""
 MAX_TERM = 1.0e6
-"""|term| limit; four terms of at most 1e6 on a 2**-30 grid need < 53 bits, so sums are
+"""|term| limit; five terms of at most 1e6 on a 2**-30 grid need < 53 bits, so sums are
 exact."""
 _SCALE = float(2**QUANTUM_BITS)
 
@@ -29,9 +29,12 @@ class RewardWeights:
     """Per touchdown inside a forbidden zone."""
     fall: float = 50.0
     """Once, when the robot falls (or the physics diverges)."""
+    slip: float = 0.5
+    """Per m/s of foot slide: metres a foot moved over the ground while in contact (charged
+    when the contact ends), over the step's duration."""
 
     def __post_init__(self) -> None:
-        for name in ("forward", "energy", "violation", "fall"):
+        for name in ("forward", "energy", "violation", "fall", "slip"):
             value = getattr(self, name)
             if not isinstance(value, int | float) or value != value or abs(value) == float("inf"):
                 raise ValueError(f"reward weight {name}={value!r} must be a finite number")
@@ -44,13 +47,15 @@ def reward_terms(
     energy: float,
     new_violations: int,
     fell: bool,
+    slide: float = 0.0,
 ) -> dict[str, float]:
     """Named reward terms; the step reward is their sum (``info['reward_*']``).
 
     ``dx`` (m) forward trunk displacement over the step of ``dt`` (s), ``energy`` (J)
-    positive actuator work; each term is :func:`quantise`d.
+    positive actuator work, ``slide`` (m) the foot slide of the contacts that ended in the
+    step; each term is :func:`quantise`d.
     """
-    return reward_and_terms(weights, dx, dt, energy, new_violations, fell)[1]
+    return reward_and_terms(weights, dx, dt, energy, new_violations, fell, slide)[1]
 
 
 def reward_and_terms(
@@ -60,11 +65,12 @@ def reward_and_terms(
     energy: float,
     new_violations: int,
     fell: bool,
+    slide: float = 0.0,
 ) -> tuple[float, dict[str, float]]:
     """``(total(terms), terms)`` for :func:`reward_terms`' arguments, in one go (the envs'
     per-step path).
 
-    A zero violation count or no fall gives a 0.0 term without calling :func:`quantise`
+    A zero violation count, no fall or no slide gives a 0.0 term without calling :func:`quantise`
     (which maps a finite weight times 0 to 0.0 too); the total adds the terms in
     :func:`total`'s (sorted key) order.
     """
@@ -72,14 +78,16 @@ def reward_and_terms(
     energy_term = quantise(-weights.energy * energy)
     violation = quantise(-weights.violation * float(new_violations)) if new_violations else 0.0
     fall = quantise(-weights.fall) if fell else 0.0
+    slip = quantise(-weights.slip * slide / dt) if slide else 0.0
     terms = {
         "reward_forward": forward,
         "reward_energy": energy_term,
         "reward_violation": violation,
         "reward_fall": fall,
+        "reward_slip": slip,
     }
-    # sorted(terms): reward_energy, reward_fall, reward_forward, reward_violation
-    return 0.0 + energy_term + fall + forward + violation, terms
+    # sorted(terms): reward_energy, reward_fall, reward_forward, reward_slip, reward_violation
+    return 0.0 + energy_term + fall + forward + slip + violation, terms
 
 
 def quantise(value: float) -> float:

@@ -8,6 +8,10 @@ Contacts and touchdowns (read at the control rate, once per :meth:`FrogSim.step`
 
 * a foot is *on the ground* when its touch sensor reads more than ``CONTACT_THRESHOLD``;
 * a *liftoff* is the step its contact is lost; the foot position then is remembered;
+* a foot's *slide* is the horizontal distance (m) between where a contact began and where
+  it ended: a foot that carries the robot without slipping rolls on its 3 cm sphere by a
+  few centimetres a stance; ``FrogSim.slide`` adds every ended contact's slide up (the envs
+  read and clear it each control step for ``reward_slip``);
 * a *touchdown* is the step its contact comes back **at least** ``RETOUCH_DISTANCE`` away
   (3-D) from where it lifted off. A foot that bounces on landing, or rocks up a few
   millimetres while the trunk sways, re-touches where it was and makes no new touchdown,
@@ -138,6 +142,9 @@ class FrogSim:
         self._rects = np.zeros((0, 4))
         self._contact = [False] * C.N_LEGS
         self._liftoff_pos = np.zeros((C.N_LEGS, 3))
+        self._contact_start = np.zeros((C.N_LEGS, 2))
+        self.slide = 0.0
+        """Horizontal slide (m) of the contacts that ended since it was last cleared."""
         self._views: dict[str, np.ndarray] = {}
 
     # ---- model and views ------------------------------------------------------------------
@@ -239,6 +246,8 @@ class FrogSim:
         the ground (no touchdown at the start) and lifts off from where it is now."""
         self._contact = [True] * C.N_LEGS
         self._liftoff_pos[:] = robot.foot_positions(self.data, self.ids)
+        self._contact_start[:] = self._liftoff_pos[:, :2]
+        self.slide = 0.0
 
     def contacts(self) -> NDArray[np.bool_]:
         """Which feet are on the ground (touch force above ``CONTACT_THRESHOLD``)."""
@@ -279,8 +288,12 @@ class FrogSim:
         landed = [c and not b for b, c in zip(before, contact, strict=True)]
         feet = d.site_xpos[self._feet_index]
         self._liftoff_pos[lifted] = feet[lifted]
+        if lifted.any():
+            moved = feet[lifted, :2] - self._contact_start[lifted]
+            self.slide += float(np.sum(np.hypot(moved[:, 0], moved[:, 1])))
         touchdowns = _NO_TOUCHDOWNS
         if any(landed):
+            self._contact_start[np.array(landed)] = feet[np.array(landed), :2]
             far = np.linalg.norm(feet - self._liftoff_pos, axis=1) >= RETOUCH_DISTANCE
             legs = np.nonzero(np.array(landed) & far)[0]
             if len(legs):

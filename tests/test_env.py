@@ -171,6 +171,31 @@ def test_reward_is_the_exact_sum_of_its_terms(make_env) -> None:
     assert {"reward_forward", "reward_energy"} <= seen_nonzero
 
 
+def test_slip_term_charges_the_foot_slide_of_ended_contacts(make_env) -> None:
+    """reward_slip = -slip_penalty * foot_slide / dt in every step; random joint targets
+    make the feet slide; slip_penalty=0 switches the term off."""
+    env = make_env(terminate_on_violation=False, slip_penalty=2.0)
+    env.reset(seed=0, options={"layout": NEAR})
+    dt = env.unwrapped.dt
+    rng = np.random.default_rng(1)
+    slide = 0.0
+    for _ in range(200):
+        _, _, term, trunc, info = env.step(rng.uniform(-1.0, 1.0, 8))
+        assert info["foot_slide"] >= 0.0
+        assert info["reward_slip"] == rewards.quantise(-2.0 * info["foot_slide"] / dt)
+        slide += info["foot_slide"]
+        if term or trunc:
+            break
+    assert slide > 0.05
+    off = make_env(slip_penalty=0.0)
+    off.reset(seed=0, options={"layout": NEAR})
+    for _ in range(50):
+        _, _, term, _, info = off.step(rng.uniform(-1.0, 1.0, 8))
+        assert info["reward_slip"] == 0.0
+        if term:
+            break
+
+
 @pytest.mark.parametrize(
     "kwargs",
     [{}, {"perception": {"model": "camera", "boundary_noise": 0.02}}, {"map_samples": 7}],
@@ -350,6 +375,7 @@ def test_out_of_range_actions_are_clipped(make_env) -> None:
         ({"map_length": 0.0}, "map_length"),
         ({"reset_noise_scale": -0.1}, "reset_noise_scale"),
         ({"fall_penalty": float("inf")}, "fall_penalty"),
+        ({"slip_penalty": float("nan")}, "slip_penalty"),
         ({"width": 0}, "width"),
         ({"terminate_on_violation": "yes"}, "terminate_on_violation"),
     ],

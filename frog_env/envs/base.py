@@ -32,7 +32,7 @@ from frog_env.terrain import Layout, TerrainConfig, generate_layout, load_layout
 
 DEFAULT_CAMERA = {"distance": 4.0, "elevation": -25.0, "azimuth": 120.0, "lookat": [0.0, 0.0, 0.5]}
 RESET_OPTIONS = ("layout",)
-REWARD_KEYS = ("reward_forward", "reward_energy", "reward_violation", "reward_fall")
+REWARD_KEYS = ("reward_forward", "reward_energy", "reward_violation", "reward_fall", "reward_slip")
 _ZERO_TERMS = dict.fromkeys(REWARD_KEYS, 0.0)
 
 
@@ -79,6 +79,7 @@ class _StepAccumulator:
         "fell",
         "goal",
         "new_violations",
+        "slide",
         "touchdowns",
         "x_start",
     )
@@ -93,6 +94,7 @@ class _StepAccumulator:
         self.control_steps = 0
         self.energy = 0.0
         self.new_violations = 0
+        self.slide = 0.0
         if self.touchdowns:
             self.touchdowns = []
         self.diverged = False
@@ -118,6 +120,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         energy_cost_weight: float = 0.002,
         violation_penalty: float = 10.0,
         fall_penalty: float = 50.0,
+        slip_penalty: float = 0.5,
         terminate_on_violation: bool = True,
         min_trunk_height: float = 0.45,
         max_tilt: float = 0.6,
@@ -150,6 +153,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             _finite("energy_cost_weight", energy_cost_weight),
             _finite("violation_penalty", violation_penalty),
             _finite("fall_penalty", fall_penalty),
+            _finite("slip_penalty", slip_penalty),
         )
         self.terrain_config: TerrainConfig = _as_config(terrain, TerrainConfig, "terrain")
         self.perception_config: PerceptionConfig = _as_config(
@@ -291,6 +295,9 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             acc.fell = acc.goal = False
             return True
         acc.energy += energy
+        if self.sim.slide:
+            acc.slide += self.sim.slide
+            self.sim.slide = 0.0
         if touchdowns:
             acc.touchdowns.extend(touchdowns)
             bad = sum(t.in_zone for t in touchdowns)
@@ -333,6 +340,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             acc.energy,
             acc.new_violations,
             fell or diverged,
+            acc.slide,
         )
         terminated = bool(
             diverged or fell or goal or (acc.new_violations > 0 and self.terminate_on_violation)
@@ -410,6 +418,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             "physics_diverged": bool(acc.diverged),
             "time": float(self.sim.data.time),
             "energy": float(acc.energy),
+            "foot_slide": float(acc.slide),
             **(_ZERO_TERMS if terms is None else terms),
         }
         if extra_info:

@@ -100,13 +100,18 @@ class FrogCrossEnv(FrogBaseEnv):
     boundary noise.
 
     ## Rewards
-    ``reward = reward_forward + reward_energy + reward_violation + reward_fall``, each in
-    ``info`` (they sum exactly to the reward):
+    ``reward = reward_forward + reward_energy + reward_violation + reward_fall + reward_slip``,
+    each in ``info`` (they sum exactly to the reward):
 
     - ``reward_forward = forward_reward_weight * dx / dt`` (trunk forward velocity over the step);
     - ``reward_energy = -energy_cost_weight * W``, W the positive actuator work (J) in the step;
     - ``reward_violation = -violation_penalty * n``, n touchdowns inside a forbidden zone;
-    - ``reward_fall = -fall_penalty`` when the robot falls or the physics diverges.
+    - ``reward_fall = -fall_penalty`` when the robot falls or the physics diverges;
+    - ``reward_slip = -slip_penalty * s / dt``, s (m, ``info["foot_slide"]``) the horizontal
+      distance the feet moved over the ground in the contacts that ended in the step (from
+      where each contact began to where it ended). The scripted trot's feet, rolling on their
+      spheres and creeping, slide about 1 cm a stance (0.24 m per metre of travel); without
+      this term PPO from scratch learnt to skate, its loaded feet sliding about 1 m/s.
 
     Each term is rounded to a multiple of 2**-30 (and limited to +-1e6), so their sum is
     exact in floating point in any order: ``reward == sum(info[k] for k in reward keys)``.
@@ -132,7 +137,8 @@ class FrogCrossEnv(FrogBaseEnv):
     ``touchdowns`` (this step's landings: leg, x, y, t, in_zone; a foot that regains contact
     within 1 cm of where it lost it, a bounce or a rock, is no new landing), ``fell``,
     ``goal_reached``,
-    ``physics_diverged``, ``time``, ``action_clipped`` and the ``reward_*`` terms.
+    ``physics_diverged``, ``time``, ``energy`` (J, this step), ``foot_slide`` (m, this step),
+    ``action_clipped`` and the ``reward_*`` terms.
 
     ## Arguments
     ``gym.make("frog_env/FrogCross-v0", **kwargs)``:
@@ -147,6 +153,7 @@ class FrogCrossEnv(FrogBaseEnv):
     | energy_cost_weight     | 0.002         | per J                                              |
     | violation_penalty      | 10.0          | per touchdown in a zone                            |
     | fall_penalty           | 50.0          |                                                    |
+    | slip_penalty           | 0.5           | per m/s of foot slide (``reward_slip``)            |
     | terminate_on_violation | True          | False: count violations and go on                  |
     | min_trunk_height       | 0.45          | m                                                  |
     | max_tilt               | 0.6           | rad                                                |

@@ -186,8 +186,8 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
 
     ## Rewards
     As ``FrogCross-v0``, over the whole period: ``reward_forward`` is the mean forward
-    velocity over the period times ``forward_reward_weight``; energy and violations are
-    summed over the period.
+    velocity over the period times ``forward_reward_weight``; energy, violations and foot
+    slide are summed over the period.
 
     ## Episode End
     As ``FrogCross-v0``, plus: when the planner declares the way impassable, the robot stops
