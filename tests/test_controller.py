@@ -117,3 +117,42 @@ def test_a_swing_caught_by_a_stop_lands_behind_the_strip_not_under_its_hip() -> 
     edge = 1.0 - planner.margin - planner.edge_clearance
     assert ctl._stop_foothold(0, 1.5) == pytest.approx(edge)
     assert ctl._stop_foothold(0, 1.0 - planner.margin / 2) == pytest.approx(edge)
+
+
+@pytest.mark.parametrize("hold", [True, False])
+def test_a_stance_foot_that_has_not_touched_yet_holds_its_world_x(hold: bool) -> None:
+    """``hold_landing``: before its first contact a stance foot keeps the world x where its
+    swing ended while the trunk moves on (without it, it keeps its angle and moves along)."""
+    import dataclasses
+
+    import mujoco
+
+    from frog_env import robot
+
+    env = gym.make(
+        "frog_env/FrogCrossFoothold-v0",
+        controller=dataclasses.replace(ControllerConfig(), hold_landing=hold),
+    )
+    env.reset(seed=0, options={"layout": Layout(3.0, "mark", ())})
+    u = env.unwrapped
+    ctl, data = u.controller, u.data
+    L = ctl.cfg.amplitude.leg_length
+    data.qpos[2] += 0.10  # every foot in the air
+    mujoco.mj_forward(u.model, data)
+    ctl.cpg.state[:, 1] = np.abs(ctl.cpg.state[:, 1]) + 0.1  # all in stance
+    ctl.vel_stance[:] = True
+    ctl._had_contact[:] = False
+    ctl._data = data
+    ctl._hips = robot.hip_positions(data, u.sim.ids)[:, 0].copy()
+    ctl._sweep_stances()
+    world = ctl._hips + L * np.sin(ctl.stance_angle)
+    angle0 = ctl.stance_angle.copy()
+    data.qpos[0] += 0.05  # the trunk moves on
+    mujoco.mj_forward(u.model, data)
+    ctl._hips = robot.hip_positions(data, u.sim.ids)[:, 0].copy()
+    ctl._sweep_stances()
+    if hold:
+        assert np.allclose(ctl._hips + L * np.sin(ctl.stance_angle), world, atol=1e-9)
+    else:
+        assert np.array_equal(ctl.stance_angle, angle0)
+    env.close()
