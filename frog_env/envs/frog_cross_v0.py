@@ -164,7 +164,8 @@ class FrogCrossEnv(FrogBaseEnv):
     | camera_name            | None ("track")| "track" (follows the robot) or "head" (59.4 deg)   |
 
     ## Version History
-    - v0: initial release.
+    - v0: initial release (unreleased, changes before the first release: the baseline
+      controller and ``reward_slip`` were added; results are comparable only at one commit).
     """
 
     def __init__(self, **kwargs: Any):

@@ -200,7 +200,8 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
     CPG trot with no planner).
 
     ## Version History
-    - v0: initial release.
+    - v0: initial release (unreleased, changes before the first release: the baseline
+      controller and ``reward_slip`` were added; results are comparable only at one commit).
     """
 
     def __init__(self, step_residual_scale: float = 0.10, **kwargs: Any):
@@ -276,7 +277,8 @@ class FrogCrossAmplitudeEnv(_ScriptedEnv):
     ``amplitude_residual_scale`` (rad) instead of ``step_residual_scale``.
 
     ## Version History
-    - v0: initial release.
+    - v0: initial release (unreleased, changes before the first release: the baseline
+      controller and ``reward_slip`` were added; results are comparable only at one commit).
     """
 
     def __init__(self, amplitude_residual_scale: float = 0.05, **kwargs: Any):
