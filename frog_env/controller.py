@@ -912,10 +912,9 @@ class ScriptedController:
         floor = min(hip_td - cfg.follow_back, self._liftoff_x[leg] + cfg.planner.max_step)
         if planned >= floor or self._fmap is None:
             return
-        track = intervals.inflate(self._fmap.tracks[C.LEG_TRACK[leg]], cfg.planner.margin)
-        k = intervals.covering(track, floor)
-        if k >= 0:
-            floor = float(track[k, 0])
+        edge = self._near_edge(leg, floor)
+        if edge is not None:
+            floor = edge
         if floor > planned:
             self.planned_footholds[leg] = floor
 
@@ -924,14 +923,17 @@ class ScriptedController:
         is forbidden; then at the near (rear) edge of the inflated interval in the way,
         pulled back by ``planner.edge_clearance``. Without this a foot set down under a hip
         that has passed a strip's edge lands in the strip."""
+        edge = self._near_edge(leg, hip_td)
+        return hip_td if edge is None else edge - self.cfg.planner.edge_clearance
+
+    def _near_edge(self, leg: int, x: float) -> float | None:
+        """Near (rear) edge (m) of the inflated forbidden interval of ``leg``'s track that
+        holds world ``x``; None if ``x`` is free or there is no map yet."""
         if self._fmap is None:
-            return hip_td
-        planner = self.cfg.planner
-        track = intervals.inflate(self._fmap.tracks[C.LEG_TRACK[leg]], planner.margin)
-        k = intervals.covering(track, hip_td)
-        if k < 0:
-            return hip_td
-        return float(track[k, 0]) - planner.edge_clearance
+            return None
+        track = intervals.inflate(self._fmap.tracks[C.LEG_TRACK[leg]], self.cfg.planner.margin)
+        k = intervals.covering(track, x)
+        return None if k < 0 else float(track[k, 0])
 
     def _retarget_swings(self, data: mujoco.MjData) -> None:
         """Eq. 7 / eq. 8 for every leg in swing, from the measured hip and trunk velocity."""

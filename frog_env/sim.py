@@ -285,17 +285,17 @@ class FrogSim:
             return _NO_TOUCHDOWNS, _NO_LIFTOFFS, False, energy
         before, self._contact = self._contact, contact
         lifted = np.array([b and not c for b, c in zip(before, contact, strict=True)])
-        landed = [c and not b for b, c in zip(before, contact, strict=True)]
+        landed = np.array([c and not b for b, c in zip(before, contact, strict=True)])
         feet = d.site_xpos[self._feet_index]
         self._liftoff_pos[lifted] = feet[lifted]
         if lifted.any():
             moved = feet[lifted, :2] - self._contact_start[lifted]
             self.slide += float(np.sum(np.hypot(moved[:, 0], moved[:, 1])))
         touchdowns = _NO_TOUCHDOWNS
-        if any(landed):
-            self._contact_start[np.array(landed)] = feet[np.array(landed), :2]
+        if landed.any():
+            self._contact_start[landed] = feet[landed, :2]
             far = np.linalg.norm(feet - self._liftoff_pos, axis=1) >= RETOUCH_DISTANCE
-            legs = np.nonzero(np.array(landed) & far)[0]
+            legs = np.nonzero(landed & far)[0]
             if len(legs):
                 inside = points_in_rectangles(feet[legs, :2], self._rects)
                 t = float(d.time)
