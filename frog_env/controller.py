@@ -680,6 +680,11 @@ class ScriptedController:
                     self.swung[i] = True
                 if ok:
                     self._last_swung = int(i)
+            if ok:
+                # A leg let go in this step is in the air for the legs decided after it:
+                # without this two legs whose phases cross lift-off in the same step both
+                # went (seen: both fore legs at once, the trunk pitched 8 deg onto its nose).
+                in_swing[i] = True
             defer[i] = not ok
         self._hold_t = np.where(defer, self._hold_t + self.dt, 0.0)
         if defer.any():

@@ -156,3 +156,32 @@ def test_a_stance_foot_that_has_not_touched_yet_holds_its_world_x(hold: bool) ->
     else:
         assert np.array_equal(ctl.stance_angle, angle0)
     env.close()
+
+
+def test_two_legs_crossing_lift_off_in_one_step_do_not_both_lift_off() -> None:
+    """The walk gates let one leg go at a time: if LF (last in turn) and RF (the next
+    period's first) cross lift-off in the same control step, RF waits for LF's swing."""
+    from frog_env import robot
+
+    u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
+    ctl, data = u.controller, u.data
+    LF, RF = C.LEG_INDEX["LF"], C.LEG_INDEX["RF"]
+    ctl.walk_period = True
+    ctl.cpg.set_gait(ctl.cfg.walk_gait)
+    ctl.stopping = False
+    ctl.period_order = (RF, C.LEG_INDEX["RH"], C.LEG_INDEX["LH"], LF)
+    ctl.swung[:] = True
+    ctl.swung[LF] = False  # LF's turn; RF's lift-off would start the next period
+    ctl._rf_pending = False
+    ctl.planned_footholds = robot.foot_positions(data, u.sim.ids)[:, 0].copy()
+    crossing = np.zeros(C.N_LEGS, dtype=bool)
+    crossing[[LF, RF]] = True
+    state = ctl.cpg.state.copy()
+    state[:, 1] = np.where(crossing, -0.01, np.abs(state[:, 1]) + 0.1)
+    ctl.cpg.state = state
+    ctl._events = (np.zeros(C.N_LEGS, dtype=bool), crossing.copy())
+    assert ctl._gating()
+    ctl._gate_lift_offs(data)
+    released = ctl._events[1]
+    assert released[LF] and not released[RF]
+    assert ctl.cpg.state[RF, 1] >= 0.0  # held in stance, just before lift-off
