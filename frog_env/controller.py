@@ -582,7 +582,12 @@ class ScriptedController:
 
     def _walk_target(self, data: mujoco.MjData, leg: int) -> tuple[float, float]:
         """``sequencer.trunk_target`` for ``leg``, from the measured feet and trunk; the feet
-        that bear are those in stance except ``leg``."""
+        that bear are those in stance except ``leg``.
+
+        Known, kept as measured: called from ``advance`` before the gates, a leg held at
+        lift-off has just crossed it again and counts as not bearing, so its foot does not
+        bound the trunk's speed (``back_reach``). Counting it made the trunk wait for it
+        and lowered success (docs/paper-mapping.md, "Known open problems")."""
         feet = robot.foot_positions(data, self.ids)[:, 0]
         needed = sequencer.trunk_needed(self.planned_footholds, self.cfg.sequencer)
         bearing = self.cpg.state[:, 1] >= 0.0
