@@ -51,8 +51,9 @@ FrogCrossFoothold-v0: one env step is a whole gait period (25-60 ms of CPU, ~15-
 with 2 envs and the PPO updates); 12k steps (~300 episodes) plus 8 evaluations of 8
 validation episodes took 635 s with the controller of the morning of 2026-12-14 and 771 s
 with the sequenced walk of the evening (the machine's other vCPU busy), within 15 minutes;
-705 and 726 s (seeds 0, 1) in the leaderboard run of 2026-12-15 (amplitude 402 and 615 s,
-scratch 305 and 258 s).
+705 and 726 s (seeds 0, 1) in the leaderboard run of 2026-12-15 morning (amplitude 402 and
+615 s, scratch 305 and 258 s), 626 and 570 s in that of the night (amplitude 288 and 303 s,
+scratch 234 and 219 s).
 What it learns, measured with that sequenced-walk controller: validation success 0.625 and
 return -7 at t = 0 (SB3 initialises the action head with gain 0.01, so actions start near
 0, i.e. near the scripted baseline), then 0.25-0.625 (returns -43 to -155) at the later
