@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 
 import frog_env  # noqa: F401
 from frog_env import constants as C
+from frog_env import robot
 from frog_env.amplitude import AmplitudeConfig, Amplitudes
 from frog_env.controller import ControllerConfig
 from frog_env.joint_targets import JointTargetConfig, joint_targets, leg_angles
+from frog_env.perception import ForbiddenMap
 from frog_env.terrain import Layout, Obstacle
 
 
@@ -106,8 +111,6 @@ def test_legs_in_stance_share_the_trunk_weight() -> None:
 def test_a_swing_caught_by_a_stop_lands_behind_the_strip_not_under_its_hip() -> None:
     """A stop retargets a swing under its hip; if that ground is forbidden the foot goes to
     ``edge_clearance`` behind the (inflated) strip instead."""
-    from frog_env.perception import ForbiddenMap
-
     u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
     ctl = u.controller
     track = np.array([[1.0, 2.0]])
@@ -123,12 +126,6 @@ def test_a_swing_caught_by_a_stop_lands_behind_the_strip_not_under_its_hip() -> 
 def test_a_stance_foot_that_has_not_touched_yet_holds_its_world_x(hold: bool) -> None:
     """``hold_landing``: before its first contact a stance foot keeps the world x where its
     swing ended while the trunk moves on (without it, it keeps its angle and moves along)."""
-    import dataclasses
-
-    import mujoco
-
-    from frog_env import robot
-
     env = gym.make(
         "frog_env/FrogCrossFoothold-v0",
         controller=dataclasses.replace(ControllerConfig(), hold_landing=hold),
@@ -161,8 +158,6 @@ def test_a_stance_foot_that_has_not_touched_yet_holds_its_world_x(hold: bool) ->
 def test_two_legs_crossing_lift_off_in_one_step_do_not_both_lift_off() -> None:
     """The walk gates let one leg go at a time: if LF (last in turn) and RF (the next
     period's first) cross lift-off in the same control step, RF waits for LF's swing."""
-    from frog_env import robot
-
     u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
     ctl, data = u.controller, u.data
     LF, RF = C.LEG_INDEX["LF"], C.LEG_INDEX["RF"]
