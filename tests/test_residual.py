@@ -126,3 +126,30 @@ def test_residual_envs_pass_the_env_checkers(env_id: str) -> None:
     env = gym.make(env_id)
     check_env(env.unwrapped, skip_render_check=True)
     sb3_check_env(gym.make(env_id).unwrapped, warn=True)
+
+
+def test_a_foothold_step_earns_the_sum_of_its_control_steps_rewards() -> None:
+    """A period-level step pays what FrogCross-v0 pays for its control steps, term by term
+    (rate terms divided by one control step, not the period)."""
+    keys = ("reward_forward", "reward_energy", "reward_slip", "reward_violation")
+    foot = gym.make("frog_env/FrogCrossFoothold-v0")
+    foot.reset(seed=3, options={"layout": LAYOUT})
+    t0 = float(foot.unwrapped.data.time)
+    per_period = dict.fromkeys(keys, 0.0)
+    for _ in range(PERIODS):
+        _, _, term, trunc, info = foot.step(np.zeros(4, np.float32))
+        for k in keys:
+            per_period[k] += info[k]
+        assert not (term or trunc)
+    t_end = float(foot.unwrapped.data.time)
+    amp = gym.make("frog_env/FrogCrossAmplitude-v0")
+    amp.reset(seed=3, options={"layout": LAYOUT})
+    per_step = dict.fromkeys(keys, 0.0)
+    while amp.unwrapped.data.time < t_end - 1e-9:
+        _, _, _, _, info = amp.step(np.zeros(8, np.float32))
+        if amp.unwrapped.data.time > t0 + 1e-9:
+            for k in keys:
+                per_step[k] += info[k]
+    assert per_period["reward_forward"] > 50.0  # ~ metres travelled / 0.02 s
+    for k in keys:
+        assert per_period[k] == pytest.approx(per_step[k], rel=1e-6, abs=1e-6), k

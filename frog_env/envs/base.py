@@ -109,6 +109,10 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         "render_modes": ["human", "rgb_array", "depth_array"],
         "render_fps": 50,
     }
+    rate_terms_per_control_step: ClassVar[bool] = False
+    """If True, the rate terms (forward, slip) of a step spanning n control steps are divided
+    by one control step's duration instead of n of them: the step's reward is then the sum
+    of the per-control-step rewards of the same trajectory (the period-level residual id)."""
 
     def __init__(
         self,
@@ -336,7 +340,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         reward, terms = rewards.reward_and_terms(
             self.weights,
             x_now - acc.x_start,
-            self._dt * max(acc.control_steps, 1),
+            self._dt * (1 if self.rate_terms_per_control_step else max(acc.control_steps, 1)),
             acc.energy,
             acc.new_violations,
             fell or diverged,

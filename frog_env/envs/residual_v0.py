@@ -185,9 +185,14 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
     | 99-102  | feet x relative to the trunk centre               | m    |
 
     ## Rewards
-    As ``FrogCross-v0``, over the whole period: ``reward_forward`` is the mean forward
-    velocity over the period times ``forward_reward_weight``; energy, violations and foot
-    slide are summed over the period.
+    The sum of ``FrogCross-v0``'s per-control-step rewards over the period, term by term:
+    ``reward_forward = forward_reward_weight * dx / dt`` and ``reward_slip = -slip_penalty *
+    s / dt`` with ``dt`` one control step (0.02 s), not the period; energy, violations and
+    the fall as in ``FrogCross-v0``. An episode's return is thus the return the same
+    trajectory earns in ``FrogCross-v0`` (up to the 2**-30 rounding of each term): an 8 m
+    crossing earns about +400 of forward reward, on the scale of the fall and violation
+    penalties. (Before 2026-12-15 the rate terms were divided by the period's duration, so a
+    crossing earned about +8, no more than standing still once its energy was paid.)
 
     ## Episode End
     As ``FrogCross-v0``, plus: when the planner declares the way impassable, the robot stops
@@ -203,6 +208,8 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
     - v0: initial release (unreleased, changes before the first release: the baseline
       controller and ``reward_slip`` were added; results are comparable only at one commit).
     """
+
+    rate_terms_per_control_step = True
 
     def __init__(self, step_residual_scale: float = 0.10, **kwargs: Any):
         if not np.isfinite(step_residual_scale) or step_residual_scale < 0:
