@@ -30,12 +30,17 @@ name. Giving the same NAME several times makes one entry with several training s
 entries (user entries always run).
 
 Learned entries are trained with ``python -m train.ppo`` (called in-process) once per
-training seed, into ``<runs-dir>/<entry>__seed<S>``; a run folder whose ``config.json``
-holds the same resolved training arguments (all but ``out`` and ``progress``) and a
-``model.zip`` is reused. ``--skip-training`` never trains: it uses the run folders that
-exist (warning when their arguments differ from the requested ones) and drops the seeds
-that have none. Training only sees ``train`` layouts (and ``validation`` ones for its
-learning curve); the leaderboard evaluates on the ``test`` split: episode ``k`` of every
+training seed, into ``<runs-dir>/<entry>__seed<S>``, and evaluated at the run's best
+validation checkpoint (``<run>/best/model.zip``: the highest validation success rate, then
+return, among its periodic evaluations, the one before training included; selected on the
+``validation`` split) or, with ``--checkpoint final``, at its last model. A run folder is
+reused when its ``config.json`` holds the same resolved training arguments (all but ``out``
+and ``progress``) and the same ``source_digest`` (a hash of the env, layout and training
+code: a run of an older controller is trained again). ``--skip-training`` never trains: it
+uses the run folders that exist (warning when their arguments or code differ from the
+requested ones) and drops the seeds that have none. Training only sees ``train`` layouts
+(and ``validation`` ones for its learning curve and checkpoint choice); the leaderboard
+evaluates on the ``test`` split: episode ``k`` of every
 suite is test layout ``k`` with its env seed (:mod:`baselines.suites`), the same for every
 entry. Evaluation goes through :func:`baselines.evaluate.evaluate`; each evaluation's
 results file is kept in ``<runs-dir>/eval/``.
@@ -153,6 +158,9 @@ class Config:
     """Simulated seconds per evaluation episode (None: the suite's)."""
     train_args: tuple[str, ...] = ()
     """Extra ``train.ppo`` flags of every training run."""
+    checkpoint: str = "best"
+    """Which model of a training run is evaluated: ``"best"``, the run's best validation
+    checkpoint (``<run>/best/``, :data:`train.ppo.BEST_DIR`), or ``"final"``, its last."""
 
 
 CONFIGS: Final[dict[str, Config]] = {
@@ -259,8 +267,12 @@ def _comparable(args: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in plain.items() if k not in IGNORED_TRAIN_ARGS}
 
 
-def run_matches(run_dir: Path, wanted: Mapping[str, Any]) -> tuple[bool, str]:
-    """(usable and matching, reason) of an existing run folder."""
+def run_matches(
+    run_dir: Path, wanted: Mapping[str, Any], digest: str | None = None
+) -> tuple[bool, str]:
+    """(usable and matching, reason) of an existing run folder: a model, the same resolved
+    training arguments and, if ``digest`` is given, the same ``source_digest`` (the code
+    that defines the envs and the training, :func:`train.ppo.source_digest`)."""
     cfg_path, model = run_dir / RUN_CONFIG, run_dir / "model.zip"
     if not model.is_file() or not cfg_path.is_file():
         return False, "no model.zip/config.json"
@@ -268,6 +280,8 @@ def run_matches(run_dir: Path, wanted: Mapping[str, Any]) -> tuple[bool, str]:
         cfg = json.loads(cfg_path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError) as err:
         return False, f"unreadable {cfg_path}: {err}"
+    if digest is not None and cfg.get("source_digest") != digest:
+        return False, "was trained on other code (source_digest differs)"
     have = _comparable(cfg.get("args", {}))
     want = _comparable(wanted)
     diff = sorted(k for k in set(have) | set(want) if have.get(k) != want.get(k))
@@ -283,11 +297,12 @@ def ensure_runs(
     from train import ppo
 
     out: list[tuple[int, Path]] = []
+    digest = ppo.source_digest()
     for seed in cfg.train_seeds:
         run_dir = runs_dir / f"{entry.name}__seed{seed}"
         argv = train_argv(entry, seed, run_dir, cfg)
         wanted = asdict(ppo.parse_args(argv))
-        ok, why = run_matches(run_dir, wanted)
+        ok, why = run_matches(run_dir, wanted, digest)
         if ok:
             print(f"[leaderboard] {entry.name} seed {seed}: reusing {run_dir}")
         elif skip_training:
@@ -300,7 +315,13 @@ def ensure_runs(
         else:
             print(f"[leaderboard] {entry.name} seed {seed}: training ({why}) -> {run_dir}")
             ppo.main(argv + ([] if progress else ["--no-progress"]))
-        out.append((seed, run_dir / "model.zip"))
+        model = run_dir / "model.zip"
+        if cfg.checkpoint == "best":
+            model = run_dir / ppo.BEST_DIR / "model.zip"
+            if not model.is_file():
+                warnings.warn(f"{entry.name} seed {seed}: no {model}; skipped", stacklevel=2)
+                continue
+        out.append((seed, model))
     return out
 
 
@@ -423,6 +444,8 @@ def markdown(board: Mapping[str, Any]) -> str:
         f"- config: `{cfg['config']}`; suites {', '.join(cfg['suites'])}; training seeds "
         f"{cfg['train_seeds']}; training timesteps "
         f"{cfg['timesteps'] if cfg['timesteps'] is not None else 'train.ppo defaults'}; "
+        f"learned entries evaluated at their {cfg['checkpoint']} checkpoint"
+        f"{' (best validation success, then return)' if cfg['checkpoint'] == 'best' else ''}; "
         f"episode time limit "
         f"{str(cfg['max_time']) + ' s' if cfg['max_time'] is not None else 'the suites'}",
         f"- versions: {', '.join(f'{k} {v}' for k, v in cfg['versions'].items())}",
@@ -554,6 +577,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME",
         help="run only these builtin entries (user entries always run)",
     )
+    p.add_argument(
+        "--checkpoint",
+        choices=("best", "final"),
+        default=None,
+        help="model of each training run: its best validation checkpoint or its final one "
+        "(default: the config's, best)",
+    )
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
     return p
 
@@ -561,7 +591,7 @@ def build_parser() -> argparse.ArgumentParser:
 def resolve_config(args: argparse.Namespace) -> Config:
     cfg = CONFIGS[args.config]
     changes: dict[str, Any] = {}
-    for name in ("episodes", "timesteps", "workers", "max_time"):
+    for name in ("episodes", "timesteps", "workers", "max_time", "checkpoint"):
         if getattr(args, name) is not None:
             changes[name] = getattr(args, name)
     if args.train_seeds is not None:
@@ -635,6 +665,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "train_seeds": list(cfg.train_seeds),
             "timesteps": cfg.timesteps,
             "train_args": list(cfg.train_args),
+            "checkpoint": cfg.checkpoint,
             "max_time": cfg.max_time,
             "workers": cfg.workers,
             "runs_dir": str(runs_dir),

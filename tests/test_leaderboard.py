@@ -107,8 +107,9 @@ def test_tiny_leaderboard_outputs(tiny_board: tuple[Path, Path, str]) -> None:
             assert 0.0 <= figs["success"]["mean"] <= 1.0
             assert sum(figs["outcomes"].values()) == 1
     assert board["entries"]["ppo_scratch"]["env_id"] == "frog_env/FrogCross-v0"
+    assert cfg["checkpoint"] == "best"
     assert board["entries"]["ppo_foothold"]["policies"][0]["spec"].endswith(
-        "ppo_foothold__seed0/model.zip"
+        "ppo_foothold__seed0/best/model.zip"
     )
     md = (out / "LEADERBOARD.md").read_text()
     assert "| entry | seeds | suite | success % |" in md
@@ -135,6 +136,10 @@ def test_existing_runs_are_reused(
 
     monkeypatch.setattr(ppo, "main", no_training)
     assert lb.ensure_runs(entry, cfg, runs, skip_training=False, progress=False) == [
+        (0, runs / "ppo_amplitude__seed0" / "best" / "model.zip")
+    ]
+    final = replace(cfg, checkpoint="final")
+    assert lb.ensure_runs(entry, final, runs, skip_training=False, progress=False) == [
         (0, runs / "ppo_amplitude__seed0" / "model.zip")
     ]
     other = replace(cfg, timesteps=65)  # a different config: would train, or with
@@ -143,3 +148,28 @@ def test_existing_runs_are_reused(
     missing = replace(cfg, train_seeds=(7,))
     with pytest.warns(UserWarning, match="no run"):
         assert lb.ensure_runs(entry, missing, runs, skip_training=True, progress=False) == []
+
+
+def test_a_run_of_other_code_is_not_reused(tiny_board: tuple[Path, Path, str]) -> None:
+    """A run folder whose source_digest is not the current code's would be trained again."""
+    from train import ppo
+
+    runs, _, _ = tiny_board
+    run_dir = runs / "ppo_amplitude__seed0"
+    cfg = json.loads((run_dir / "config.json").read_text())
+    wanted = cfg["args"]
+    assert cfg["source_digest"] == ppo.source_digest()
+    assert lb.run_matches(run_dir, wanted, ppo.source_digest()) == (True, "matches")
+    ok, why = lb.run_matches(run_dir, wanted, "0" * 64)
+    assert not ok and "source_digest" in why
+
+
+def test_the_source_digest_follows_the_code(tmp_path: Path) -> None:
+    from train import ppo
+
+    (tmp_path / "frog_env").mkdir()
+    (tmp_path / "frog_env" / "a.py").write_text("x = 1\n")
+    first = ppo.source_digest(tmp_path)
+    assert ppo.source_digest(tmp_path) == first
+    (tmp_path / "frog_env" / "a.py").write_text("x = 2\n")
+    assert ppo.source_digest(tmp_path) != first

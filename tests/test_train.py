@@ -38,7 +38,10 @@ SMOKE_ARGS = [
     "--eval-episodes", "1", "--goal-x", "1.5", "--suites", "flat", "sparse",
     "--eval-suites", "flat", "--no-progress",
 ]  # fmt: skip
-CONFIG_KEYS = {"args", "env_id", "env_kwargs", "normalize", "versions", "command", "machine"}
+CONFIG_KEYS = {
+    "args", "env_id", "env_kwargs", "normalize", "versions", "command", "machine",
+    "source_digest", "best_checkpoint",
+}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -88,6 +91,20 @@ def test_smoke_run_folder(run_dir: Path) -> None:
     assert steps[0] == 0 and steps[-1] == 128 and steps == sorted(steps)  # start, ..., end
     progress = (run_dir / "progress.csv").read_text().splitlines()[0].split(",")
     assert "eval/mean_reward" in progress and "train/value_loss" in progress
+
+
+def test_best_checkpoint_is_the_first_best_evaluation_and_loads(run_dir: Path) -> None:
+    cfg = json.loads((run_dir / "config.json").read_text())
+    best = cfg["best_checkpoint"]
+    rows = [line.split(",") for line in (run_dir / "learning_curve.csv").read_text().split()[1:]]
+    scores = [(float(r[3]), float(r[1])) for r in rows]  # (success_rate, mean_return)
+    first_best = scores.index(max(scores))
+    assert best["timesteps"] == int(rows[first_best][0])
+    assert (best["success_rate"], best["mean_return"]) == pytest.approx(scores[first_best])
+    folder = run_dir / ppo.BEST_DIR
+    assert json.loads((folder / "config.json").read_text())["checkpoint"] == best
+    policy = load_policy(str(folder / "model.zip"))
+    assert isinstance(policy, SB3Policy) and policy.vecnorm is not None
 
 
 def test_load_and_evaluate_trained_model(run_dir: Path, tiny_suite: Suite) -> None:
@@ -145,10 +162,15 @@ def test_args_defaults_per_env_and_errors(capsys) -> None:
         ["--suites", "nope"],
         ["--env-kwargs", "[1]"],
         ["--env", "frog_env/Nope-v0"],
+        ["--learning-rate", "0"],
+        ["--target-kl", "-0.1"],
     ):
         with pytest.raises(SystemExit):
             ppo.parse_args(bad)
-    assert "unknown suite 'nope'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "unknown suite 'nope'" in err
+    assert "--learning-rate must be > 0, got 0.0" in err
+    assert "--target-kl must be >= 0 (0: no limit), got -0.1" in err
 
 
 def test_suite_mixture_splits_and_seeding() -> None:
@@ -189,7 +211,8 @@ def test_rl_zoo_yaml_matches_train_defaults() -> None:
     hp = conf[FOOTHOLD_ID]
     args = ppo.parse_args(["--env", FOOTHOLD_ID])
     assert int(hp["n_timesteps"]) == args.timesteps and hp["n_envs"] == args.n_envs
-    for key in ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range"):
+    keys = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "target_kl")
+    for key in keys:
         assert hp[key] == getattr(args, key), key
     assert float(hp["learning_rate"]) == args.learning_rate and hp["normalize"] is True
     assert hp["env_kwargs"]["terminate_on_violation"] is False

@@ -10,11 +10,18 @@ Run folder (``--out``, default ``runs/<env>__ppo__<seed>__<time>``):
 ======================== ===============================================================
 config.json              ``args`` (resolved), ``env_id``, ``env_kwargs`` (the policy's own
                          kwargs: ``--env-kwargs``), ``normalize``, the training and
-                         validation suites, package ``versions``, ``machine``, ``command``,
-                         ``created``, ``wall_time_s``; what :func:`baselines.policies.load_sb3`
-                         reads
+                         validation suites, package ``versions``, ``source_digest``
+                         (:func:`source_digest`), ``machine``, ``command``, ``created``,
+                         ``wall_time_s``, ``timesteps_done``, ``best_checkpoint``; what
+                         :func:`baselines.policies.load_sb3` reads
 model.zip                the final PPO model
 vecnormalize.pkl         VecNormalize observation/reward statistics (unless ``--no-normalize``)
+best/                    the checkpoint of the best periodic evaluation (highest validation
+                         success rate, then mean return; the first one wins a tie):
+                         ``model.zip``, ``vecnormalize.pkl`` and ``config.json`` (the run's,
+                         plus ``checkpoint``: timesteps, success_rate, mean_return, episodes);
+                         loadable like the run folder. Selected on the ``validation`` split
+                         only, so the leaderboard's ``test`` split stays held out
 progress.csv             SB3's csv logger (rollout, train and ``eval/`` rows)
 events.out.tfevents.*    TensorBoard logs of the same (``tensorboard --logdir runs``)
 eval/evaluations.npz     EvalCallback's raw results
@@ -90,6 +97,8 @@ from baselines.suites import Suite, get_suite
 
 SUITE_FIXED_KEYS: Final = ("terrain", "perception", "terminate_on_violation")
 """Env settings a suite fixes (as in :mod:`baselines.evaluate`)."""
+BEST_DIR: Final = "best"
+"""Run subfolder of the checkpoint with the best validation (success rate, mean return)."""
 EVAL_SEED: Final = 0
 """Reset seed passed to the validation env before each evaluation (restarts its cycle)."""
 
@@ -98,15 +107,23 @@ TRAIN_ENV_KWARGS: Final = '{"fall_penalty": 300.0}'
 forbidden-zone touchdowns (-10 each) the scripted baseline collects in a whole episode, so
 that falling early is never the cheap way out (it was, with 50: PPO learnt to fall)."""
 
+FOOTHOLD_ENV_KWARGS: Final = '{"fall_penalty": 300.0, "violation_penalty": 100.0}'
+"""Default ``--env-kwargs`` of ``FrogCrossFoothold-v0``: its forward term pays about +400 for
+an 8 m crossing (the sum of the control steps' terms), so a forbidden-zone touchdown costs
+100, a quarter of a crossing, and a fall 300: a crossing with a violation, which the
+leaderboard counts as a failure, is worth clearly less than a clean one."""
+
 ENV_DEFAULTS: Final[dict[str, dict[str, Any]]] = {
     FOOTHOLD_ID: {
         "timesteps": 12_000,
         "n_steps": 128,
         "batch_size": 64,
-        "eval_freq": 2_000,
-        "eval_episodes": 8,
+        "eval_freq": 4_000,
+        "eval_episodes": 24,
         "log_std_init": -3.0,
-        "env_kwargs": TRAIN_ENV_KWARGS,
+        "learning_rate": 1e-4,
+        "target_kl": 0.02,
+        "env_kwargs": FOOTHOLD_ENV_KWARGS,
     },
     AMPLITUDE_ID: {
         "timesteps": 150_000,
@@ -115,6 +132,8 @@ ENV_DEFAULTS: Final[dict[str, dict[str, Any]]] = {
         "eval_freq": 25_000,
         "eval_episodes": 4,
         "log_std_init": -1.0,
+        "learning_rate": 3e-4,
+        "target_kl": 0.0,
         "env_kwargs": TRAIN_ENV_KWARGS,
     },
     CROSS_ID: {
@@ -124,6 +143,8 @@ ENV_DEFAULTS: Final[dict[str, dict[str, Any]]] = {
         "eval_freq": 50_000,
         "eval_episodes": 4,
         "log_std_init": -1.0,
+        "learning_rate": 3e-4,
+        "target_kl": 0.0,
         "env_kwargs": TRAIN_ENV_KWARGS,
     },
 }
@@ -164,10 +185,19 @@ class Args:
         default=None, metadata={"help": "PPO minibatch size (default: per env id)"}
     )
     n_epochs: int = field(default=10, metadata={"help": "PPO epochs per update"})
-    learning_rate: float = field(default=3e-4, metadata={"help": "Adam learning rate"})
+    learning_rate: float | None = field(
+        default=None, metadata={"help": "Adam learning rate (default: per env id)"}
+    )
     gamma: float = field(default=0.98, metadata={"help": "discount"})
     gae_lambda: float = field(default=0.95, metadata={"help": "GAE lambda"})
     clip_range: float = field(default=0.2, metadata={"help": "PPO clip range"})
+    target_kl: float | None = field(
+        default=None,
+        metadata={
+            "help": "stop an update's epochs once approx_kl > 1.5 x this; 0: no limit "
+            "(default: per env id)"
+        },
+    )
     ent_coef: float = field(default=0.0, metadata={"help": "entropy bonus"})
     log_std_init: float | None = field(
         default=None, metadata={"help": "initial log std of actions (default: per env id)"}
@@ -242,6 +272,10 @@ def parse_args(argv: list[str] | None = None) -> Args:
     for name in ("timesteps", "n_envs", "n_steps", "batch_size", "n_epochs", "eval_episodes"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if not args.learning_rate > 0:  # type: ignore[operator]
+        parser.error(f"--learning-rate must be > 0, got {args.learning_rate}")
+    if not args.target_kl >= 0:  # type: ignore[operator]
+        parser.error(f"--target-kl must be >= 0 (0: no limit), got {args.target_kl}")
     if args.eval_freq < 0:  # type: ignore[operator]
         parser.error(f"--eval-freq must be >= 0, got {args.eval_freq}")
     if args.env not in gym.registry:
@@ -403,6 +437,35 @@ def versions() -> dict[str, str]:
     }
 
 
+SOURCE_GLOBS: Final = (
+    "frog_env/**/*.py",
+    "frog_env/assets/*.xml",
+    "baselines/suites.py",
+    "baselines/metrics.py",
+    "baselines/layouts/*.json",
+    "train/ppo.py",
+)
+"""The files (relative to the repo root) whose content defines a training run's envs, layouts
+and algorithm: :func:`source_digest` hashes them."""
+
+
+def source_digest(root: Path | None = None) -> str:
+    """SHA-256 (hex) over the paths and contents of :data:`SOURCE_GLOBS`, in sorted order.
+
+    Stored in ``config.json``; the leaderboard reuses a run only when it matches, so a run
+    trained on an older controller or reward is never passed off as the current code's.
+    """
+    import hashlib
+
+    base = root or Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    files = sorted({p for g in SOURCE_GLOBS for p in base.glob(g) if p.is_file()})
+    for path in files:
+        h.update(path.relative_to(base).as_posix().encode() + b"\0")
+        h.update(path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
 def command_line(argv: list[str] | None) -> str:
     return shlex.join(["python", "-m", "train.ppo", *(sys.argv[1:] if argv is None else argv)])
 
@@ -420,6 +483,7 @@ def run_config(args: Args, argv: list[str] | None) -> dict[str, Any]:
         "train_suites": {s.name: s.to_dict() for s in train_suites},
         "eval_suites": {s.name: s.to_dict() for s in eval_suites},
         "versions": versions(),
+        "source_digest": source_digest(),
         "machine": machine(),
         "command": command_line(argv),
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -429,19 +493,41 @@ def run_config(args: Args, argv: list[str] | None) -> dict[str, Any]:
 # --------------------------------------------------------------------------- callbacks
 
 
-def make_eval_callback(eval_env: Any, args: Args, log_path: Path) -> Any:
-    """EvalCallback on fixed validation episodes, also evaluating at start and end."""
+def make_eval_callback(
+    eval_env: Any, args: Args, log_path: Path, best_dir: Path, config: dict[str, Any]
+) -> Any:
+    """EvalCallback on fixed validation episodes, also evaluating at start and end, keeping
+    the best checkpoint in ``best_dir`` (:func:`save_checkpoint`, :data:`BEST_DIR`)."""
     from stable_baselines3.common.callbacks import EvalCallback
 
     class ValidationCallback(EvalCallback):
         """EvalCallback that replays the same validation episodes at every evaluation
         (re-seeds the eval env first); SB3's EvalCallback copies the training VecNormalize
-        statistics into the eval env before each evaluation."""
+        statistics into the eval env before each evaluation. After each evaluation whose
+        (success rate, mean return) beats every earlier one, lexicographically, the model
+        and its statistics are saved to ``best_dir``."""
+
+        best_score: tuple[float, float] = (-np.inf, -np.inf)
+        best_checkpoint: dict[str, Any] | None = None
 
         def _on_step(self) -> bool:
             if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
                 self.eval_env.seed(EVAL_SEED)
                 self._last_eval = self.num_timesteps
+                keep_going = super()._on_step()  # resets and refills _is_success_buffer
+                buffer = self._is_success_buffer
+                success = float(np.mean(buffer)) if buffer else 0.0
+                score = (success, self.last_mean_reward)
+                if score > self.best_score:
+                    self.best_score = score
+                    self.best_checkpoint = checkpoint = {
+                        "timesteps": int(self.num_timesteps),
+                        "success_rate": success,
+                        "mean_return": float(self.last_mean_reward),
+                        "episodes": len(buffer),
+                    }
+                    save_checkpoint(self.model, best_dir, config, checkpoint)
+                return keep_going
             return super()._on_step()
 
         def evaluate_now(self) -> None:
@@ -461,6 +547,7 @@ def make_eval_callback(eval_env: Any, args: Args, log_path: Path) -> Any:
             super()._on_training_end()
 
     freq = max(args.eval_freq // args.n_envs, 1) if args.eval_freq else 0  # type: ignore[operator]
+    best_dir.mkdir(parents=True, exist_ok=True)
     return ValidationCallback(
         eval_env,
         n_eval_episodes=args.eval_episodes,  # type: ignore[arg-type]
@@ -470,6 +557,19 @@ def make_eval_callback(eval_env: Any, args: Args, log_path: Path) -> Any:
         verbose=0,
         warn=False,
     )
+
+
+def save_checkpoint(
+    model: Any, folder: Path, config: dict[str, Any], checkpoint: dict[str, Any]
+) -> None:
+    """``model.zip``, ``vecnormalize.pkl`` (if the model has one) and ``config.json`` (the
+    run's, plus ``checkpoint``) in ``folder``: a loadable run folder of its own."""
+    model.save(folder / "model.zip")
+    vec_normalize = model.get_vec_normalize_env()
+    if vec_normalize is not None:
+        vec_normalize.save(str(folder / "vecnormalize.pkl"))
+    text = json.dumps({**config, "checkpoint": checkpoint}, indent=2) + "\n"
+    (folder / "config.json").write_text(text)
 
 
 # --------------------------------------------------------------------------- main
@@ -508,10 +608,11 @@ def main(argv: list[str] | None = None) -> Path:
         n_steps=args.n_steps,  # type: ignore[arg-type]
         batch_size=args.batch_size,  # type: ignore[arg-type]
         n_epochs=args.n_epochs,
-        learning_rate=args.learning_rate,
+        learning_rate=args.learning_rate,  # type: ignore[arg-type]
         gamma=args.gamma,
         gae_lambda=args.gae_lambda,
         clip_range=args.clip_range,
+        target_kl=args.target_kl or None,
         ent_coef=args.ent_coef,
         policy_kwargs={"log_std_init": args.log_std_init, "net_arch": list(args.net_arch)},
         seed=args.seed,
@@ -520,7 +621,8 @@ def main(argv: list[str] | None = None) -> Path:
     )
     model.set_logger(configure(str(out), ["csv", "tensorboard"]))
 
-    callbacks: list[Any] = [make_eval_callback(eval_env, args, out / "eval")]
+    best = make_eval_callback(eval_env, args, out / "eval", out / BEST_DIR, config)
+    callbacks: list[Any] = [best]
     if args.progress:
         callbacks.append(ProgressBarCallback())
     try:
@@ -534,6 +636,7 @@ def main(argv: list[str] | None = None) -> Path:
     rows = write_learning_curve(out)
     config["wall_time_s"] = round(time.perf_counter() - started, 1)
     config["timesteps_done"] = int(model.num_timesteps)
+    config["best_checkpoint"] = best.best_checkpoint
     (out / "config.json").write_text(json.dumps(config, indent=2) + "\n")
     if rows:
         first, last = rows[0], rows[-1]
@@ -541,6 +644,12 @@ def main(argv: list[str] | None = None) -> Path:
             f"validation return {first['mean_return']:.2f} (t={first['timesteps']}) -> "
             f"{last['mean_return']:.2f} (t={last['timesteps']}); success "
             f"{first['success_rate']:.2f} -> {last['success_rate']:.2f}"
+        )
+    if best.best_checkpoint is not None:
+        b = best.best_checkpoint
+        print(
+            f"best validation checkpoint: t={b['timesteps']}, success {b['success_rate']:.2f}, "
+            f"return {b['mean_return']:.2f} -> {out / BEST_DIR}"
         )
     print(f"run saved to {out} ({config['wall_time_s']:.0f} s)")
     return out

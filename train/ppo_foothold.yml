@@ -8,9 +8,9 @@
 # rl-zoo3 makes the env with gym.make(id, **env_kwargs): layouts come from the env's own
 # generator (TerrainConfig defaults) seeded with plain ints, which cannot reproduce any
 # suite's layouts (baselines/suites.py), so the leaderboard's test split stays held out.
-# env_kwargs mirror train/ppo.py: violations are counted and penalised rather than ending
-# the episode (as in every evaluation suite), and a fall costs more than the violations an
-# episode can collect, so that falling early is never the cheap way out.
+# env_kwargs mirror train/ppo.py (FOOTHOLD_ENV_KWARGS): violations are counted and penalised
+# rather than ending the episode (as in every evaluation suite); against the ~+400 forward
+# reward of an 8 m crossing a violation costs 100 and a fall 300.
 frog_env/FrogCrossFoothold-v0:
   n_envs: 2
   n_timesteps: !!float 12000
@@ -19,7 +19,8 @@ frog_env/FrogCrossFoothold-v0:
   n_steps: 128
   batch_size: 64
   n_epochs: 10
-  learning_rate: !!float 3e-4
+  learning_rate: !!float 1e-4
+  target_kl: 0.02
   gamma: 0.98
   gae_lambda: 0.95
   clip_range: 0.2
@@ -28,3 +29,4 @@ frog_env/FrogCrossFoothold-v0:
   env_kwargs:
     terminate_on_violation: false
     fall_penalty: 300.0
+    violation_penalty: 100.0
