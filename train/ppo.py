@@ -42,34 +42,38 @@ evaluation logs a success rate.
 
 Defaults per env id (:data:`ENV_DEFAULTS`; a flag given on the command line wins), and the
 wall time of a default run on this project's machine (2 CPU cores, ``--n-envs 2``),
-periodic evaluations included:
+periodic evaluations included, in the leaderboard run at commit 75c5b7a:
 
-===================== ========= ======= ===== ========= ======== ======== ================
-id                    timesteps n_steps batch eval_freq eval eps log std  wall time
-===================== ========= ======= ===== ========= ======== ======== ================
-FrogCrossFoothold-v0  12 000    128     64    2 000     8        -3.0     635-771 s (measured)
-FrogCrossAmplitude-v0 150 000   1 024   256   25 000    4        -1.0     535 s (measured)
-FrogCross-v0          300 000   1 024   256   50 000    4        -1.0     302 s (measured)
-===================== ========= ======= ===== ========= ======== ======== ================
+===================== ========= ======= ===== ========= ======== ======= ====== ======= =========
+id                    timesteps n_steps batch eval_freq eval eps log std lr     target  wall time
+                                                                                 kl
+===================== ========= ======= ===== ========= ======== ======= ====== ======= =========
+FrogCrossFoothold-v0  12 000    128     64    4 000     24       -3.0    1e-4   0.02    674-730 s
+FrogCrossAmplitude-v0 150 000   1 024   256   25 000    4        -1.0    3e-4   none    332-370 s
+FrogCross-v0          300 000   1 024   256   50 000    4        -1.0    3e-4   none    281-348 s
+===================== ========= ======= ===== ========= ======== ======= ====== ======= =========
 
-Every id also defaults to ``--env-kwargs '{"fall_penalty": 300.0}'`` (:data:`TRAIN_ENV_KWARGS`).
+Env kwargs: ``FrogCrossFoothold-v0`` defaults to :data:`FOOTHOLD_ENV_KWARGS` (fall 300,
+violation 100), the other ids to :data:`TRAIN_ENV_KWARGS` (fall 300).
 
-FrogCrossFoothold-v0: one env step is a whole gait period (25-60 ms of CPU, ~15-20 steps/s
-with 2 envs and the PPO updates); 12k steps (~300 episodes) plus 8 evaluations of 8
-validation episodes took 635 s with the controller of the morning of 2026-12-14 and 771 s
-with the sequenced walk of the evening (the machine's other vCPU busy), within 15 minutes;
-705 and 726 s (seeds 0, 1) in the leaderboard run of 2026-12-15 morning (amplitude 402 and
-615 s, scratch 305 and 258 s), 626 and 570 s in that of the night (amplitude 288 and 303 s,
-scratch 234 and 219 s).
-What it learns, measured with that sequenced-walk controller: validation success 0.625 and
-return -7 at t = 0 (SB3 initialises the action head with gain 0.01, so actions start near
-0, i.e. near the scripted baseline), then 0.25-0.625 (returns -43 to -155) at the later
-evaluations: no measurable improvement. The curve is dominated by all-or-nothing falls
-(-300) and the 8-episode evaluations are noisy. The controller is sensitive to per-leg
-residuals (a constant +2 cm on one diagonal pair made the earlier trot fall within 6 periods
-on flat ground), so PPO's exploration mostly produces falls; hence the small initial action
-std (e^-3 = 0.05, 5 mm) and the fall penalty above the ~100 that an episode's violations
-cost (with the env's 50, PPO learnt to fall early). Re-measure when the controller changes.
+FrogCrossFoothold-v0: one env step is a whole gait period (25-60 ms of CPU, ~20 steps/s
+with 2 envs and the PPO updates); 12k steps are about 300 episodes. What it learns, at
+commit 75c5b7a (leaderboard runs, seeds 0-2, ``learning_curve.csv``): nothing measurable.
+Validation success (24 episodes) at 0 / 4k / 8k / 12k steps: seed 0 0.50 / 0.42 / 0.33 /
+0.38, seed 1 0.38 / 0.42 / 0.33 / 0.29 (0.46 at the end, 12 032 steps), seed 2 0.54 /
+0.33 / 0.50 / 0.46; the best checkpoint (``best/``) of seeds 0 and 2 is the untrained
+one. The updates are of a sane size (median ``approx_kl`` 0.026-0.03, clip fraction 0.15;
+at lr 3e-4 without ``target_kl`` they were 0.13 and 0.5), yet the policy's own training
+return drifts down (~100 -> ~70 per episode, seed 0). The likely reason is the physics'
+sensitivity (:mod:`benchmarks.sensitivity`): a constant
+1 mm residual changes the outcome of 32 % of the leaderboard's episodes (38 of 120;
+success itself in 23), so the return of a period is
+dominated by chance and the policy gradient, estimated from 5 mm of exploration (std
+e^-3 = 0.05), is mostly noise; a larger std (e^-2, 13 mm) made training episodes fail far
+more often (return ~100 -> ~-10 over the first 1500 steps) and ended at validation success
+0.17. Two evaluations 32 steps apart differed by 4 of 24 episodes (0.29 and 0.46, seed 1).
+The fall penalty stays above what an episode's violations cost (with the env's 50, PPO
+learnt to fall early). Re-measure when the controller changes.
 """
 
 from __future__ import annotations
