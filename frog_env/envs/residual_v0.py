@@ -206,7 +206,8 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
 
     ## Version History
     - v0: initial release (unreleased, changes before the first release: the baseline
-      controller and ``reward_slip`` were added; results are comparable only at one commit).
+      controller and ``reward_slip`` were added, and the period's rate terms became the sum
+      of its control steps'; results are comparable only at one commit).
     """
 
     rate_terms_per_control_step = True
