@@ -65,15 +65,15 @@ Validation success (24 episodes) at 0 / 4k / 8k / 12k steps: seed 0 0.50 / 0.42 
 one. The updates are of a sane size (median ``approx_kl`` 0.026-0.03, clip fraction 0.15;
 at lr 3e-4 without ``target_kl`` they were 0.13 and 0.5), yet the policy's own training
 return drifts down (~100 -> ~70 per episode, seed 0). The likely reason is the physics'
-sensitivity (:mod:`benchmarks.sensitivity`): a constant
-1 mm residual changes the outcome of 32 % of the leaderboard's episodes (38 of 120;
-success itself in 23), so the return of a period is
-dominated by chance and the policy gradient, estimated from 5 mm of exploration (std
-e^-3 = 0.05), is mostly noise; a larger std (e^-2, 13 mm) made training episodes fail far
-more often (return ~100 -> ~-10 over the first 1500 steps) and ended at validation success
-0.17. Two evaluations 32 steps apart differed by 4 of 24 episodes (0.29 and 0.46, seed 1).
-The fall penalty stays above what an episode's violations cost (with the env's 50, PPO
-learnt to fall early). Re-measure when the controller changes.
+sensitivity (:mod:`benchmarks.sensitivity`): a constant 1 mm residual changes the outcome
+of 38 of the leaderboard's 120 episodes and the success of 23 (58 of 200 on 50 episodes of
+each obstacle suite), so the return of a period is dominated by chance and the policy
+gradient, estimated from 5 mm of exploration (std e^-3 = 0.05), is mostly noise. A larger
+std (e^-2, 13 mm) made training episodes fail far more often (return ~100 -> ~-10 over the
+first 1500 steps) and ended at validation success 0.17. Two evaluations 32 steps apart
+differed by 4 of 24 episodes (0.29 and 0.46, seed 1). The fall penalty stays above what an
+episode's violations cost (with the env's 50, PPO learnt to fall early).
+Re-measure when the controller changes.
 """
 
 from __future__ import annotations
