@@ -30,9 +30,7 @@ from numpy.typing import NDArray
 from baselines.evaluate import evaluate
 from baselines.policies import FOOTHOLD_ID, ScriptedPolicy
 from baselines.suites import get_suite
-
-STEP_RESIDUAL_SCALE = 0.10
-"""``FrogCrossFoothold-v0``'s default ``step_residual_scale`` (m per unit action)."""
+from frog_env.envs.residual_v0 import STEP_RESIDUAL_SCALE
 
 
 @dataclass

@@ -566,14 +566,19 @@ def make_eval_callback(
 def save_checkpoint(
     model: Any, folder: Path, config: dict[str, Any], checkpoint: dict[str, Any]
 ) -> None:
-    """``model.zip``, ``vecnormalize.pkl`` (if the model has one) and ``config.json`` (the
-    run's, plus ``checkpoint``) in ``folder``: a loadable run folder of its own."""
+    """:func:`save_model` and ``config.json`` (the run's, plus ``checkpoint``) in ``folder``:
+    a loadable run folder of its own."""
+    save_model(model, folder)
+    text = json.dumps({**config, "checkpoint": checkpoint}, indent=2) + "\n"
+    (folder / "config.json").write_text(text)
+
+
+def save_model(model: Any, folder: Path) -> None:
+    """``model.zip`` and, if the model trains with VecNormalize, ``vecnormalize.pkl``."""
     model.save(folder / "model.zip")
     vec_normalize = model.get_vec_normalize_env()
     if vec_normalize is not None:
         vec_normalize.save(str(folder / "vecnormalize.pkl"))
-    text = json.dumps({**config, "checkpoint": checkpoint}, indent=2) + "\n"
-    (folder / "config.json").write_text(text)
 
 
 # --------------------------------------------------------------------------- main
@@ -631,9 +636,7 @@ def main(argv: list[str] | None = None) -> Path:
         callbacks.append(ProgressBarCallback())
     try:
         model.learn(total_timesteps=args.timesteps, callback=CallbackList(callbacks))  # type: ignore[arg-type]
-        model.save(out / "model.zip")
-        if args.normalize:
-            venv.save(str(out / "vecnormalize.pkl"))
+        save_model(model, out)
     finally:
         venv.close()
         eval_env.close()

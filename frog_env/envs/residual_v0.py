@@ -26,6 +26,8 @@ STILL_TIME = 2.0
 """Seconds at rest, after the planner declared the way impassable, that end the episode."""
 MAX_PERIOD_STEPS = 600
 """Safety bound on control steps inside one Foothold env step (12 s)."""
+STEP_RESIDUAL_SCALE = 0.10
+"""Default ``step_residual_scale`` of ``FrogCrossFoothold-v0`` (m per unit action)."""
 GAITS = ("trot", "walk", "stop")
 PROPOSAL_PARTS = {
     "proposal_steps": 4,
@@ -212,7 +214,7 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
 
     rate_terms_per_control_step = True
 
-    def __init__(self, step_residual_scale: float = 0.10, **kwargs: Any):
+    def __init__(self, step_residual_scale: float = STEP_RESIDUAL_SCALE, **kwargs: Any):
         if not np.isfinite(step_residual_scale) or step_residual_scale < 0:
             raise ValueError(f"step_residual_scale={step_residual_scale!r} must be finite and >= 0")
         super().__init__(**kwargs)
