@@ -65,6 +65,13 @@ class PlannerConfig:
     still bearing, let it: with the paper's steps (the unblocked legs step only their lag)
     a 0.4 m stride from a foot already ahead of the others lands short, in the forbidden
     area. None: the paper's steps."""
+    early_stop: bool = True
+    """Extension: stop in the period in which a leg's ideal foothold L_i + A + N_i first lies
+    in a forbidden interval no stride crosses (inflated length >= A_max, the feasibility rule
+    of ``frog_env.terrain``; ``uncrossable_ahead``), instead of walking that foot up to the
+    near edge (line 26) and stopping there a period later (line 30). The walk up to the edge
+    gains nothing, and its periods were where the robot fell or stepped into the strip.
+    False: the paper's lines 26 and 30 only."""
     level_tolerance: float = 0.03
     """Lags N_i below this (m) count as 0 (feet level). Interpretation: realised footholds
     are never exactly level, and a posture-adjustment walk for a lag smaller than the
@@ -329,7 +336,8 @@ def plan_period(
     Returns:
         The plan. Trot (all S_i = A) when every ideal foothold is free and the feet are level
         (lines 16-18, read over all legs); otherwise walk (lines 19-30); a stop, with all
-        steps 0 and ``reason`` naming the leg, when any S_i > A_max (lines 34-35).
+        steps 0 and ``reason`` naming the leg, when any S_i > A_max (lines 34-35) or, with
+        ``early_stop``, when an ideal foothold lies in a strip no stride crosses.
     """
     cfg = PlannerConfig() if cfg is None else cfg
     progress = _as_legs(progress_prev, "progress_prev")
@@ -342,6 +350,12 @@ def plan_period(
         ideal = progress[i] + cfg.step_length + lag[i]
         lag_sq[i] = nearest_available_sq(blocked[i], progress[i], ideal, cfg)
 
+    if cfg.early_stop:
+        ahead = uncrossable_ahead(blocked, progress, lag, cfg)
+        if ahead is not None:
+            i, (lo, hi) = ahead
+            reason = _stop_reason(i, hi - progress[i], (lo, hi), origin[i], lag[i], cfg)
+            return _make_plan(np.zeros(N_LEGS), "stop", progress, origin, reason, lag, lag_sq)
     if np.all(lag_sq == 0.0) and np.all(lag == 0.0):  # lines 16-18
         steps = np.full(N_LEGS, cfg.step_length)
         reason = "trot: every ideal foothold free, feet level"
@@ -366,6 +380,21 @@ def plan_period(
     else:
         reason = "walk: posture adjustment (lagging feet step N_i to level)"
     return _make_plan(steps, "walk", progress, origin, reason, lag, lag_sq)
+
+
+def uncrossable_ahead(
+    blocked: list[FloatArray], progress: FloatArray, lag: FloatArray, cfg: PlannerConfig
+) -> tuple[int, tuple[float, float]] | None:
+    """Extension (``early_stop``): the first leg, in the paper's sequence, whose ideal
+    foothold L_i + A + N_i lies in a foot-frame forbidden interval at least A_max long (no
+    stride from its near edge reaches its far edge), with that interval; None if none."""
+    for i in (LEG_INDEX[leg] for leg in PAPER_SEQUENCE):
+        k = intervals.covering(blocked[i], progress[i] + cfg.step_length + lag[i])
+        if k >= 0:
+            lo, hi = (float(v) for v in blocked[i][k])
+            if hi - lo >= cfg.max_step:
+                return i, (lo, hi)
+    return None
 
 
 def support_steps(

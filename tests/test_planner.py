@@ -27,9 +27,9 @@ from frog_env.planner import (
 ORIGINS = np.array(HIP_X)
 EMPTY = np.zeros((0, 2))
 FREE = (EMPTY, EMPTY)
-CFG = PlannerConfig(support_spread=None, edge_clearance=0.0)
+CFG = PlannerConfig(support_spread=None, edge_clearance=0.0, early_stop=False)
 """Algorithm 1 as the paper states it: the hand-computed cases below check exactly that. The
-two planner extensions (on by default) are tested on their own further down."""
+three planner extensions (on by default) are tested on their own further down."""
 DEFAULT = PlannerConfig()
 LF, RF, LH, RH = (LEG_INDEX[leg] for leg in ("LF", "RF", "LH", "RH"))
 
@@ -57,7 +57,9 @@ def run_plans(forbidden: tuple[np.ndarray, np.ndarray], periods: int) -> list[Pl
 
 def test_default_config_matches_paper() -> None:
     assert DEFAULT.support_spread is not None and DEFAULT.edge_clearance > 0  # extensions on
-    assert dataclasses.replace(DEFAULT, support_spread=None, edge_clearance=0.0) == CFG
+    assert DEFAULT.early_stop
+    paper = dataclasses.replace(DEFAULT, support_spread=None, edge_clearance=0.0, early_stop=False)
+    assert paper == CFG
     assert (CFG.step_length, CFG.max_step, CFG.leg_length) == (0.20, 0.45, 0.75)
     assert CFG.max_hip_amplitude == 0.4 and CFG.search_factor == 1.2
     assert CFG.max_reach == pytest.approx(2 * 0.75 * math.sin(0.4))
@@ -341,6 +343,46 @@ def test_repeated_planning_never_lands_inside(forbidden: tuple[np.ndarray, np.nd
 
 
 # --- extensions ----------------------------------------------------------------------------
+
+EARLY = dataclasses.replace(CFG, early_stop=True)
+
+
+def test_early_stop_when_ideal_foothold_is_in_long_strip() -> None:
+    """Strip [0.55, 1.2], inflated [0.50, 1.25]: LF's ideal foothold 0.65 is inside it and no
+    stride crosses 0.75 m, so the robot stops now instead of stepping LF to the edge first
+    (the paper's walk -> stop of ``test_stops_before_strip_longer_than_max_step``)."""
+    plan = plan_period(initial_progress(), ORIGINS, left((0.55, 1.20)), EARLY)
+    assert plan.stop and plan.gait == "stop"
+    np.testing.assert_array_equal(plan.steps, 0.0)
+    assert plan.reason.startswith("stop: LF") and "[0.500, 1.250]" in plan.reason
+
+
+def test_early_stop_ignores_crossable_and_distant_strips() -> None:
+    # Crossable (inflated 0.30 m < A_max): the paper's plan, a walk that strides it later.
+    crossable = left((0.55, 0.75))
+    plan = plan_period(initial_progress(), ORIGINS, crossable, EARLY)
+    paper = plan_period(initial_progress(), ORIGINS, crossable, CFG)
+    assert plan.gait == paper.gait == "walk"
+    np.testing.assert_array_equal(plan.steps, paper.steps)
+    # A long strip beyond every ideal foothold: trot on towards it.
+    assert plan_period(initial_progress(), ORIGINS, left((0.80, 1.50)), EARLY).gait == "trot"
+
+
+@settings(max_examples=200, deadline=None)
+@given(forbidden=maps, progress=progresses)
+def test_early_stop_only_changes_plans_at_uncrossable_strips(
+    forbidden: tuple[np.ndarray, np.ndarray], progress: np.ndarray
+) -> None:
+    """On a map whose every inflated interval is crossable the early stop never acts; where
+    it acts, the paper's plan would have walked a foot towards (or stopped at) that strip."""
+    plan = plan_period(progress, ORIGINS, forbidden, EARLY)
+    paper = plan_period(progress, ORIGINS, forbidden, CFG)
+    longest = max(intervals.longest(intervals.inflate(t, CFG.margin)) for t in forbidden)
+    if longest < CFG.max_step:
+        assert (plan.gait, plan.reason) == (paper.gait, paper.reason)
+        np.testing.assert_array_equal(plan.steps, paper.steps)
+    elif plan.stop and not paper.stop:
+        assert paper.gait == "walk" and "cannot stride" in plan.reason
 
 
 def test_support_steps_bring_the_other_feet_within_the_spread() -> None:
