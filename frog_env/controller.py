@@ -515,7 +515,8 @@ class ScriptedController:
             self._plan_amplitudes(steps)
         if not plan.stop:
             self.steer = self._heading_correction(data)
-            if self.cfg.stance_mode == "planned":
+            mode = self.cfg.stance_mode
+            if mode == "planned" or (mode == "walk_velocity" and plan.gait == "trot"):
                 self._steer(self.steer)
         self.planned_footholds = self.origins + progress + steps
         # Trunk reference: centred over the feet at the period start, then H per period.

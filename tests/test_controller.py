@@ -180,3 +180,31 @@ def test_two_legs_crossing_lift_off_in_one_step_do_not_both_lift_off() -> None:
     released = ctl._events[1]
     assert released[LF] and not released[RF]
     assert ctl.cpg.state[RF, 1] >= 0.0  # held in stance, just before lift-off
+
+
+@pytest.mark.parametrize("yaw_deg", [10.0, -10.0])
+def test_the_heading_correction_turns_a_yawed_trot_back(yaw_deg: float) -> None:
+    """A pitch-only robot yaws only by slipping; the side-to-side stance-sweep difference
+    (``heading_gain``) must act in trot periods too. Without it a trot started 10 deg off
+    keeps exactly that yaw (measured: 10.0 deg after 20 periods)."""
+    from frog_env.controller import ScriptedController
+    from frog_env.perception import Perception, PerceptionConfig
+    from frog_env.sim import FrogSim
+
+    layout = Layout(8.0, "mark", ())
+    sim = FrogSim()
+    sim.load(layout)
+    rng = np.random.default_rng(0)
+    sim.reset(rng, 0.0)
+    half = np.radians(yaw_deg) / 2
+    sim.data.qpos[3:7] = [np.cos(half), 0.0, 0.0, np.sin(half)]
+    mujoco.mj_forward(sim.model, sim.data)
+    perception = Perception(layout, PerceptionConfig(), rng)
+    perception.update(0.0)
+    ctl = ScriptedController(sim.model, sim.ids, sim.dt, ControllerConfig())
+    ctl.reset(sim.data)
+    while sim.data.time < 16.0:
+        sim.step(ctl.command(sim.data, perception.map))
+    assert {p.gait for p in ctl.periods[1:]} == {"trot"}
+    yaw, _, _ = robot.yaw_pitch_roll(sim.data.qpos[3:7])
+    assert abs(np.degrees(yaw)) < 0.8 * abs(yaw_deg)
