@@ -164,6 +164,10 @@ class ControllerConfig:
     the most swept-back stance leg comes within this angle of the amplitude bound. The
     clipped leg otherwise stays put while the trunk keeps moving over it, the feet end up
     far behind the hips and the robot tips. 0 disables it."""
+    zone_clamp: float = 0.02
+    """Extension (m): an anchored stance foot is never commanded into a forbidden interval
+    inflated by this (``_keep_out_of_zones``); less than the planner's margin, so a foot at
+    an inflated edge is untouched. 0 disables it."""
     resume_after_stop: bool = True
     """A stop plan followed by a non-stop plan (the next RF lift-off came before the halt)
     clears ``stopping``; otherwise the robot walks in place forever."""
@@ -177,6 +181,7 @@ class ControllerConfig:
             "lateral_gain",
             "max_heading_step",
             "velocity_time_constant",
+            "zone_clamp",
         ):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
@@ -881,6 +886,7 @@ class ScriptedController:
             # A pending foot bears nothing: it is placed over its anchor from the measured hip.
             hip_at = np.where(pending, self._hips, hip_des)
             offset = np.where(held, self.anchor - hip_at, L * np.sin(self.stance_angle))
+            offset = self._keep_out_of_zones(held, offset)
             stance = held
         else:
             speed = self.v_cmd + steer
@@ -891,6 +897,29 @@ class ScriptedController:
         self.stance_angle = np.where(stance, new, self.stance_angle)
         tm = np.where(stance, -self.stance_angle, self.amps.theta_minus)
         self.amps = Amplitudes(self.amps.theta_plus, tm, self.amps.u, self.amps.clipped)
+
+    def _keep_out_of_zones(self, held: NDArray[np.bool_], offset: FloatArray) -> FloatArray:
+        """Extension (``zone_clamp``): hold each anchored stance foot's commanded world x
+        (measured hip + ``offset``) out of the forbidden intervals of its track, inflated by
+        ``zone_clamp``, on its anchor's side. A loaded foot does not move (the command only
+        changes its force), but a foot that loses load goes where it is commanded, up to
+        ``anchor_lag`` ahead of its anchor, and a foot planned at an edge touched down again
+        inside the zone. A foot anchored inside a zone is left alone."""
+        clearance = self.cfg.zone_clamp
+        if clearance <= 0.0 or self._fmap is None:
+            return offset
+        out = offset.copy()
+        for i in np.nonzero(held)[0]:
+            track = intervals.inflate(self._fmap.tracks[C.LEG_TRACK[i]], clearance)
+            k = intervals.covering(track, float(self._hips[i] + offset[i]))
+            if k < 0:
+                continue
+            lo, hi = (float(v) for v in track[k])
+            if self.anchor[i] <= lo:
+                out[i] = lo - self._hips[i]
+            elif self.anchor[i] >= hi:
+                out[i] = hi - self._hips[i]
+        return out
 
     def _seek_ground(self, data: mujoco.MjData) -> None:
         """Extension: a foot that should carry load (anchored velocity stance) but hangs in

@@ -208,3 +208,30 @@ def test_the_heading_correction_turns_a_yawed_trot_back(yaw_deg: float) -> None:
     assert {p.gait for p in ctl.periods[1:]} == {"trot"}
     yaw, _, _ = robot.yaw_pitch_roll(sim.data.qpos[3:7])
     assert abs(np.degrees(yaw)) < 0.8 * abs(yaw_deg)
+
+
+def test_an_anchored_foot_is_not_commanded_into_a_zone() -> None:
+    """``zone_clamp``: a held foot whose command (hip + offset) lies in an inflated zone is
+    put at the zone's edge on its anchor's side; free commands and feet anchored inside a
+    zone are unchanged."""
+    u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
+    ctl = u.controller
+    track = np.array([[1.0, 1.5]])
+    ctl._fmap = ForbiddenMap((track, track))
+    ctl._hips = np.array([0.9, 0.9, 0.2, 0.2])
+    ctl.anchor = np.array([0.95, 0.95, 1.2, 0.1])
+    offset = np.array([0.12, 0.05, 0.05, 0.0])  # LF's command 1.02 is in [0.98, 1.52]
+    held = np.array([True, True, True, False])
+    out = ctl._keep_out_of_zones(held, offset)
+    lo = 1.0 - ctl.cfg.zone_clamp
+    assert out[0] == pytest.approx(lo - 0.9)
+    assert out[1] == offset[1]  # 0.95 is free
+    assert out[2] == offset[2]  # anchored inside: left alone
+    assert out[3] == offset[3]  # not held
+    ctl._hips[0] = 1.6
+    ctl.anchor[0] = 1.6
+    assert ctl._keep_out_of_zones(held, np.array([-0.1, 0, 0, 0]))[0] == pytest.approx(
+        1.5 + ctl.cfg.zone_clamp - 1.6
+    )
+    with pytest.raises(ValueError, match="zone_clamp"):
+        ControllerConfig(zone_clamp=-0.01)
