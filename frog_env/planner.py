@@ -345,13 +345,13 @@ def plan_period(
     blocked = foot_frame_forbidden(forbidden, origin, cfg.margin)
     lag = lags(progress, cfg.level_tolerance)
     order = [LEG_INDEX[leg] for leg in PAPER_SEQUENCE]
+    ideal = progress + cfg.step_length + lag  # line 14
     lag_sq = np.zeros(N_LEGS)
     for i in order:  # lines 5-14
-        ideal = progress[i] + cfg.step_length + lag[i]
-        lag_sq[i] = nearest_available_sq(blocked[i], progress[i], ideal, cfg)
+        lag_sq[i] = nearest_available_sq(blocked[i], progress[i], ideal[i], cfg)
 
     if cfg.early_stop:
-        ahead = uncrossable_ahead(blocked, progress, lag, cfg)
+        ahead = uncrossable_ahead(blocked, ideal, cfg)
         if ahead is not None:
             i, (lo, hi) = ahead
             reason = _stop_reason(i, hi - progress[i], (lo, hi), origin[i], lag[i], cfg)
@@ -383,13 +383,14 @@ def plan_period(
 
 
 def uncrossable_ahead(
-    blocked: list[FloatArray], progress: FloatArray, lag: FloatArray, cfg: PlannerConfig
+    blocked: list[FloatArray], ideal: FloatArray, cfg: PlannerConfig
 ) -> tuple[int, tuple[float, float]] | None:
     """Extension (``early_stop``): the first leg, in the paper's sequence, whose ideal
-    foothold L_i + A + N_i lies in a foot-frame forbidden interval at least A_max long (no
-    stride from its near edge reaches its far edge), with that interval; None if none."""
+    foothold ``ideal`` (L_i + A + N_i, foot frame) lies in a forbidden interval at least
+    A_max long (no stride from its near edge reaches its far edge), with that interval;
+    None if none."""
     for i in (LEG_INDEX[leg] for leg in PAPER_SEQUENCE):
-        k = intervals.covering(blocked[i], progress[i] + cfg.step_length + lag[i])
+        k = intervals.covering(blocked[i], float(ideal[i]))
         if k >= 0:
             lo, hi = (float(v) for v in blocked[i][k])
             if hi - lo >= cfg.max_step:
