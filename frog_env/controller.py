@@ -271,6 +271,9 @@ class ScriptedController:
         """Legs put back before lift-off in this control step."""
         self._liftoff_x = np.asarray(C.HIP_X, dtype=np.float64).copy()
         self._fmap: ForbiddenMap | None = None
+        self._zones_of: ForbiddenMap | None = None
+        self._zones: tuple[FloatArray, ...] = ()
+        """``_fmap``'s tracks inflated by ``zone_clamp`` (``_zone_tracks``)."""
         self.swung = np.zeros(C.N_LEGS, dtype=bool)
         """Legs that have lifted off in the current walk period (sequencer)."""
         self.period_order: tuple[int, ...] = sequencer.walk_order(gait_offsets(self.cfg.walk_gait))
@@ -518,11 +521,11 @@ class ScriptedController:
             self._plan_amplitudes(np.full(C.N_LEGS, cfg.planner.step_length))
         else:
             self._plan_amplitudes(steps)
+        self.walk_period = plan.gait != "trot"
         if not plan.stop:
             self.steer = self._heading_correction(data)
-            mode = self.cfg.stance_mode
-            if mode == "planned" or (mode == "walk_velocity" and plan.gait == "trot"):
-                self._steer(self.steer)
+            if not self._velocity_stance():
+                self._steer(self.steer)  # planned (eq. 6) stance sweeps
         self.planned_footholds = self.origins + progress + steps
         # Trunk reference: centred over the feet at the period start, then H per period.
         hips = np.asarray(C.HIP_X)
@@ -537,7 +540,6 @@ class ScriptedController:
                 plan.reason,
             )
         )
-        self.walk_period = plan.gait != "trot"
         gait = self.cfg.walk_gait if self.walk_period else "trot"
         if gait != self.cpg.gait:
             self.cpg.set_gait(gait)
@@ -908,9 +910,10 @@ class ScriptedController:
         clearance = self.cfg.zone_clamp
         if clearance <= 0.0 or self._fmap is None:
             return offset
+        zones = self._zone_tracks(self._fmap)
         out = offset.copy()
         for i in np.nonzero(held)[0]:
-            track = intervals.inflate(self._fmap.tracks[C.LEG_TRACK[i]], clearance)
+            track = zones[C.LEG_TRACK[i]]
             k = intervals.covering(track, float(self._hips[i] + offset[i]))
             if k < 0:
                 continue
@@ -920,6 +923,14 @@ class ScriptedController:
             elif self.anchor[i] >= hi:
                 out[i] = hi - self._hips[i]
         return out
+
+    def _zone_tracks(self, fmap: ForbiddenMap) -> tuple[FloatArray, ...]:
+        """``fmap``'s tracks inflated by ``zone_clamp``; recomputed only when the map object
+        changes (a new one per period), not every control step."""
+        if self._zones_of is not fmap:
+            self._zones = tuple(intervals.inflate(t, self.cfg.zone_clamp) for t in fmap.tracks)
+            self._zones_of = fmap
+        return self._zones
 
     def _seek_ground(self, data: mujoco.MjData) -> None:
         """Extension: a foot that should carry load (anchored velocity stance) but hangs in
