@@ -72,6 +72,13 @@ class PlannerConfig:
     near edge (line 26) and stopping there a period later (line 30). The walk up to the edge
     gains nothing, and its periods were where the robot fell or stepped into the strip.
     False: the paper's lines 26 and 30 only."""
+    split_long_posture: bool = True
+    """Extension: a posture-adjustment step (line 21, the ideal foothold free) for a lag N_i
+    larger than A_max steps A_max instead (or to the near edge of a forbidden interval that
+    A_max foothold lies in), and the next period levels the rest, instead of the stop of
+    lines 34-35. The lag comes from the feet themselves (a fore foot strided 0.45 m while a
+    hind foot was held), not from the terrain, so there is nothing to stop for. False: the
+    paper's stop."""
     level_tolerance: float = 0.03
     """Lags N_i below this (m) count as 0 (feet level). Interpretation: realised footholds
     are never exactly level, and a posture-adjustment walk for a lag smaller than the
@@ -243,6 +250,8 @@ def _walk_step(
         # level foothold L_i + N_i is itself forbidden, use the stride rule with it as ideal.
         target = progress + lag
         if lag == 0.0 or intervals.covering(blocked, target) < 0:
+            if cfg.split_long_posture and lag > cfg.max_step:
+                return _free_step_towards(blocked, progress, cfg.max_step), None
             return lag, None
         ideal = target
     else:

@@ -27,9 +27,11 @@ from frog_env.planner import (
 ORIGINS = np.array(HIP_X)
 EMPTY = np.zeros((0, 2))
 FREE = (EMPTY, EMPTY)
-CFG = PlannerConfig(support_spread=None, edge_clearance=0.0, early_stop=False)
+CFG = PlannerConfig(
+    support_spread=None, edge_clearance=0.0, early_stop=False, split_long_posture=False
+)
 """Algorithm 1 as the paper states it: the hand-computed cases below check exactly that. The
-three planner extensions (on by default) are tested on their own further down."""
+four planner extensions (on by default) are tested on their own further down."""
 DEFAULT = PlannerConfig()
 LF, RF, LH, RH = (LEG_INDEX[leg] for leg in ("LF", "RF", "LH", "RH"))
 
@@ -57,8 +59,14 @@ def run_plans(forbidden: tuple[np.ndarray, np.ndarray], periods: int) -> list[Pl
 
 def test_default_config_matches_paper() -> None:
     assert DEFAULT.support_spread is not None and DEFAULT.edge_clearance > 0  # extensions on
-    assert DEFAULT.early_stop
-    paper = dataclasses.replace(DEFAULT, support_spread=None, edge_clearance=0.0, early_stop=False)
+    assert DEFAULT.early_stop and DEFAULT.split_long_posture
+    paper = dataclasses.replace(
+        DEFAULT,
+        support_spread=None,
+        edge_clearance=0.0,
+        early_stop=False,
+        split_long_posture=False,
+    )
     assert paper == CFG
     assert (CFG.step_length, CFG.max_step, CFG.leg_length) == (0.20, 0.45, 0.75)
     assert CFG.max_hip_amplitude == 0.4 and CFG.search_factor == 1.2
@@ -383,6 +391,47 @@ def test_early_stop_only_changes_plans_at_uncrossable_strips(
         np.testing.assert_array_equal(plan.steps, paper.steps)
     elif plan.stop and not paper.stop:
         assert paper.gait == "walk" and "cannot stride" in plan.reason
+
+
+SPLIT = dataclasses.replace(CFG, split_long_posture=True)
+
+
+def test_split_posture_steps_a_max_instead_of_stopping() -> None:
+    """The hind feet lag 0.5 m > A_max on free ground: the paper stops
+    (``test_stops_when_lag_exceeds_max_step``); split, they step A_max, then the 0.05 m
+    left, then the robot trots."""
+    plans = []
+    progress = np.array([0.5, 0.5, 0.0, 0.0])
+    for _ in range(3):
+        plans.append(plan_period(progress, ORIGINS, FREE, SPLIT))
+        progress = plans[-1].progress
+    assert [p.gait for p in plans] == ["walk", "walk", "trot"]
+    np.testing.assert_allclose(plans[0].steps, [0.0, 0.0, 0.45, 0.45])
+    np.testing.assert_allclose(plans[1].steps, [0.0, 0.0, 0.05, 0.05])
+    assert "posture" in plans[0].reason
+
+
+def test_split_posture_stops_at_a_near_edge() -> None:
+    """LH (origin -0.45) lags 0.5 m: its level foothold 0.05 and its ideal one 0.25 are free,
+    its A_max foothold 0.0 lies in the strip [-0.06, -0.04], inflated [-0.11, 0.01]. It
+    steps to the near edge, never into the strip."""
+    plan = plan_period(np.array([0.5, 0.5, 0.0, 0.5]), ORIGINS, left((-0.06, -0.04)), SPLIT)
+    assert plan.gait == "walk" and plan.M[LH] == 0.0
+    assert plan.footholds[LH] == pytest.approx(-0.11)
+
+
+@settings(max_examples=100, deadline=None)
+@given(progresses)
+def test_split_posture_never_stops_on_free_ground(progress: np.ndarray) -> None:
+    """Whatever the lags, free ground never stops the split plan, every step is <= A_max,
+    and the feet are level (a trot) within a few periods."""
+    gaits = []
+    for _ in range(4):
+        plan = plan_period(progress, ORIGINS, FREE, SPLIT)
+        assert not plan.stop and np.all(plan.steps <= CFG.max_step + 1e-9)
+        gaits.append(plan.gait)
+        progress = plan.progress
+    assert gaits[-1] == "trot"
 
 
 def test_support_steps_bring_the_other_feet_within_the_spread() -> None:
