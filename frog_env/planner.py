@@ -172,11 +172,13 @@ def lags(progress_prev: ArrayLike, tolerance: float = LEVEL_TOLERANCE) -> FloatA
     """k_N_i = k-1_R - k-1_L_i with k-1_R = max_i k-1_L_i (m), Algorithm 1, lines 13 and 32.
 
     Lags below ``tolerance`` (``PlannerConfig.level_tolerance`` in :func:`plan_period`) are
-    set to exactly 0 (feet level).
+    set to exactly 0 (feet level). A lag equal to the tolerance up to rounding
+    (``LEVEL_TOLERANCE``) counts as level too, so the same lag reached by different sums
+    (0.6 - 0.57 and 0.8 - 0.77) is classified the same way.
     """
     progress = np.asarray(progress_prev, dtype=np.float64)
     lag = float(np.max(progress)) - progress
-    return np.where(lag < max(tolerance, LEVEL_TOLERANCE), 0.0, lag)
+    return np.where(lag < max(tolerance, 0.0) + LEVEL_TOLERANCE, 0.0, lag)
 
 
 def foot_frame_forbidden(

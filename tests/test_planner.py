@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from frog_env import intervals
@@ -422,6 +422,9 @@ def test_split_posture_stops_at_a_near_edge() -> None:
 
 @settings(max_examples=100, deadline=None)
 @given(progresses)
+# Found by hypothesis: RH is left 0.6 - 0.57 = 0.02999... behind (level), two periods
+# later 0.8 - 0.77 = 0.03000...03 (not level) -- the same lag, classified by rounding.
+@example(np.array([0.0, 0.0, 0.6, 0.12]))
 def test_split_posture_never_stops_on_free_ground(progress: np.ndarray) -> None:
     """Whatever the lags, free ground never stops the split plan, every step is <= A_max,
     and the feet are level (a trot) within a few periods."""
