@@ -168,7 +168,7 @@ def _as_legs(values: ArrayLike, name: str) -> FloatArray:
     return arr
 
 
-def lags(progress_prev: ArrayLike, tolerance: float = LEVEL_TOLERANCE) -> FloatArray:
+def lags(progress_prev: ArrayLike, tolerance: float = 0.0) -> FloatArray:
     """k_N_i = k-1_R - k-1_L_i with k-1_R = max_i k-1_L_i (m), Algorithm 1, lines 13 and 32.
 
     Lags below ``tolerance`` (``PlannerConfig.level_tolerance`` in :func:`plan_period`) are
