@@ -33,7 +33,7 @@ from frog_env import intervals, robot, sequencer
 from frog_env.amplitude import AmplitudeConfig, Amplitudes, adjust
 from frog_env.control import ControlConfig, InverseDynamics, actuator_command
 from frog_env.cpg import CPG, CPGConfig, gait_offsets, normalised, rk4_step
-from frog_env.joint_targets import JointTargetConfig, joint_targets, leg_angles
+from frog_env.joint_targets import JointTargetConfig, joint_targets, joints_from_leg, leg_angles
 from frog_env.perception import ForbiddenMap
 from frog_env.planner import Plan, PlannerConfig, blind_plan, plan_period, steps_free
 from frog_env.sequencer import SequencerConfig
@@ -242,6 +242,7 @@ class ScriptedController:
         self.step_residual = np.zeros(C.N_LEGS)
         self.stopping = False
         self.halted = False
+        self.hold_angle = np.zeros(C.N_LEGS)  # leg angles (rad) held after the halt
         self._stop_swings = np.zeros(C.N_LEGS, dtype=bool)
         self.periods: list[PeriodLog] = []
         self.footholds: list[FootholdLog] = []
@@ -404,6 +405,7 @@ class ScriptedController:
         if self.stopping and self._stop_swings.all() and not swing_started.any():
             if np.all(self.cpg.state[:, 1] > 0.0):
                 self.halted = True
+                self.hold_angle = leg_angles(self.last_q_des)
                 return self._hold(data)
         return self._torques(data)
 
@@ -1096,11 +1098,15 @@ class ScriptedController:
         return actuator_command(q_des, qd_des, tau, self.ids, self.cfg.control)
 
     def _hold(self, data: mujoco.MjData) -> FloatArray:
-        """After a stop: hold the legs vertical at the stance knee, with gravity feed-forward."""
-        knee = np.full(C.N_LEGS, self.cfg.joints.knee_stance)
-        from frog_env.joint_targets import joints_from_leg
+        """After a stop: hold each leg at the leg angle it was commanded at when the robot
+        halted (``hold_angle``), at the stance knee, with gravity feed-forward.
 
-        q_des = joints_from_leg(np.zeros(C.N_LEGS), knee)
+        The feet stay where they stand. Holding the legs vertical (the code before) left a
+        loaded foot behind its hip under a large PD error, and the moment it unloaded the
+        leg snapped forward and dragged the foot into the strip the robot had stopped for
+        (25 of 200 ``impassable`` episodes)."""
+        knee = np.full(C.N_LEGS, self.cfg.joints.knee_stance)
+        q_des = joints_from_leg(self.hold_angle, knee)
         tau = self.id_model.torques(data, np.zeros(8), np.ones(C.N_LEGS, dtype=bool))
         self.last_q_des = q_des
         return actuator_command(q_des, np.zeros(8), tau, self.ids, self.cfg.control)

@@ -73,6 +73,36 @@ def test_impassable_strip_makes_the_robot_stop_before_it() -> None:
     assert np.all(feet < 2.0)
 
 
+def test_after_a_stop_the_legs_hold_where_they_stand() -> None:
+    """The halt holds each leg at the angle commanded just before it, not vertical: a foot
+    left behind its hip is not dragged forward (towards the strip) when it unloads."""
+    layout = Layout(6.0, "mark", (Obstacle(2.0, 2.7, -0.8, 0.8),))
+    env = gym.make("frog_env/FrogCrossFoothold-v0")
+    env.reset(seed=0, options={"layout": layout})
+    ctl = env.unwrapped.controller
+    finish = ctl.finish
+    before_halt: list[np.ndarray] = []
+
+    def spy(data: mujoco.MjData) -> np.ndarray:
+        q = ctl.last_q_des.copy()
+        out = finish(data)
+        if ctl.halted and not before_halt:
+            before_halt.append(leg_angles(q))
+        return out
+
+    ctl.finish = spy  # type: ignore[method-assign]
+    terminated = False
+    for _ in range(80):
+        _, _, terminated, _, info = env.step(np.zeros(env.action_space.shape, np.float32))
+        if terminated:
+            break
+    assert terminated and info["stopped"], info
+    assert before_halt, "the robot never halted"
+    assert np.allclose(ctl.hold_angle, before_halt[0])
+    assert np.allclose(leg_angles(ctl.last_q_des), ctl.hold_angle)
+    assert np.max(np.abs(ctl.hold_angle)) > 0.01  # not the vertical pose (0.03 rad here)
+
+
 def test_baseline_crosses_a_simple_layout() -> None:
     layout = Layout(4.0, "mark", (Obstacle(1.9, 2.05, 0.1, 0.5),))
     u, info, _ = run("frog_env/FrogCrossFoothold-v0", layout, 80)
