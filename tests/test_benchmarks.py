@@ -56,3 +56,37 @@ def test_main_reports_both_policies_on_the_same_episodes(monkeypatch, tmp_path, 
     assert calls[1][0].residual == 0.001
     assert json.loads(out.read_text())["suites"]["flat"]["success_changed"] == 1.0
     assert "1 of 1" in capsys.readouterr().out
+
+
+def test_zone_touch_classes_follow_the_planned_foothold() -> None:
+    from benchmarks.zone_touches import classify_touch, touched_zone
+    from frog_env.terrain import Layout, Obstacle
+
+    zone = (2.0, 2.3)
+    assert classify_touch(1.9, zone) == ("ahead at near edge", pytest.approx(0.1))
+    assert classify_touch(2.35, zone) == ("short of far edge", pytest.approx(0.05))
+    assert classify_touch(2.26, zone) == ("planned inside", pytest.approx(-0.04))
+    layout = Layout(4.0, "mark", (Obstacle(2.0, 2.3, 0.1, 0.5),))
+    assert touched_zone(layout, 2.1, 0.3) == layout.obstacles[0]
+    assert touched_zone(layout, 2.1, -0.3) is None
+
+
+def test_zone_touches_refuses_other_policies_and_skips_clean_episodes(tmp_path, capsys) -> None:
+    import json
+
+    from benchmarks.zone_touches import main
+
+    path = tmp_path / "r.json"
+    episode = {"suite": "flat", "split": "test", "index": 0, "violations": 0}
+    base = {"episodes": [episode], "summary": {}, "config": {}}
+    path.write_text("{}")
+    with pytest.raises(SystemExit):
+        main([str(path)])
+    assert "not a baselines.evaluate results file" in capsys.readouterr().err
+    path.write_text(json.dumps({**base, "policy": {"spec": "blind"}}))
+    with pytest.raises(SystemExit):
+        main([str(path)])
+    assert "'blind'" in capsys.readouterr().err
+    path.write_text(json.dumps({**base, "policy": {"spec": "scripted"}}))
+    out = main([str(path)])
+    assert out["touches"] == [] and "0 touches in 0 episodes" in capsys.readouterr().out
