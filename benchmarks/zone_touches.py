@@ -33,11 +33,11 @@ from pathlib import Path
 from typing import Any
 
 from baselines.evaluate import load_results, make_env, run_episode
-from baselines.policies import load_policy
+from baselines.policies import Policy, load_policy
 from baselines.suites import get_suite
 from frog_env.constants import HIP_X, LEGS
 from frog_env.planner import PlannerConfig
-from frog_env.sim import Touchdown
+from frog_env.sim import Touchdown, points_in_rectangles
 from frog_env.terrain import Layout, Obstacle
 
 CLASSES = ("planned inside", "ahead at near edge", "short of far edge", "other")
@@ -62,9 +62,10 @@ class ZoneTouch:
 
 
 def touched_zone(layout: Layout, x: float, y: float) -> Obstacle | None:
-    """The obstacle of ``layout`` holding the point (x, y), or None."""
+    """The obstacle of ``layout`` holding the point (x, y), or None; edges count as inside,
+    the rule by which the simulator counts a violation (``sim.points_in_rectangles``)."""
     for ob in layout.obstacles:
-        if ob.x_min <= x <= ob.x_max and ob.y_min <= y <= ob.y_max:
+        if points_in_rectangles((x, y), (ob.x_min, ob.x_max, ob.y_min, ob.y_max))[0]:
             return ob
     return None
 
@@ -80,10 +81,9 @@ def classify_touch(planned: float, zone: tuple[float, float]) -> tuple[str, floa
     return "short of far edge", planned - hi
 
 
-def first_touch(episode: dict[str, Any], policy_spec: str) -> ZoneTouch | None:
+def first_touch(episode: dict[str, Any], policy: Policy) -> ZoneTouch | None:
     """Rerun ``episode`` (a results entry) and return its first touchdown in a zone."""
     suite = get_suite(episode["suite"])
-    policy = load_policy(policy_spec)
     env = make_env(policy, suite)
     base = env.unwrapped
     touches: list[Touchdown] = []
@@ -106,15 +106,14 @@ def first_touch(episode: dict[str, Any], policy_spec: str) -> ZoneTouch | None:
     leg = LEGS.index(td.leg)
     logs = [f for f in ctl.footholds if f.leg == leg]
     periods = [p for p in ctl.periods if p.t <= td.t]
-    layout = suite.layout(int(episode["index"]), episode["split"])
-    zone = touched_zone(layout, td.x, td.y)
+    zone = touched_zone(base.sim.layout, td.x, td.y)
     if not logs or zone is None:
         return None
     log = min(logs, key=lambda f: abs(f.t - td.t))
     kind, clearance = classify_touch(log.planned_x, (zone.x_min, zone.x_max))
-    if (
-        kind != "planned inside"
-        and (log.actual_x - log.planned_x) * (1 if kind == "ahead at near edge" else -1) <= 0
+    error = log.actual_x - log.planned_x
+    if (kind == "ahead at near edge" and error <= 0) or (
+        kind == "short of far edge" and error >= 0
     ):
         kind = "other"
     return ZoneTouch(
@@ -150,7 +149,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         for e in results["episodes"]
         if e["violations"] > 0 and (args.suite is None or e["suite"] in args.suite)
     ]
-    touches = [t for t in (first_touch(e, spec) for e in episodes) if t is not None]
+    policy = load_policy(spec)
+    touches = [t for t in (first_touch(e, policy) for e in episodes) if t is not None]
     print(f"{'layout':14s} {'outcome':9s} leg  gait  planned  actual  error  clearance  class")
     for t in touches:
         print(
