@@ -15,7 +15,8 @@ Output JSON::
 
     {"policy": {"name", "spec", "env_id", "env_kwargs"},
      "config": {"suites": {name: suite}, "episodes", "seed", "split", "indices": {name: [..]},
-                "workers", "versions", "command", "created"},
+                "workers", "versions", "source": {"commit", "modified"}, "command",
+                "created"},
      "episodes": [{"suite", "split", "index", "seed", "layout", "outcome", "success", ...}],
      "summary": {suite: {"episodes", "success_rate": {"mean", "ci95", "n", "count"}, ...,
                          figure: {"mean", "ci95", "n"}, "outcomes": {...}}}}
@@ -194,6 +195,33 @@ def machine() -> dict[str, Any]:
     }
 
 
+def code_source(root: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+    """Which code made a result: the git commit of the checkout and whether it was modified.
+
+    ``{"commit": hex or None, "modified": bool or None}``; both ``None`` outside a git
+    checkout (an installed package) or without git. ``modified`` ignores untracked files
+    (results and runs are written next to the code).
+    """
+    import subprocess
+
+    cwd = Path(root) if root is not None else Path(__file__).resolve().parent.parent
+
+    def git(*args: str) -> str | None:
+        try:
+            done = subprocess.run(
+                ["git", *args], cwd=cwd, capture_output=True, text=True, timeout=10, check=True
+            )
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return done.stdout.strip()
+
+    commit = git("rev-parse", "HEAD")
+    if not commit:
+        return {"commit": None, "modified": None}
+    status = git("status", "--porcelain", "--untracked-files=no")
+    return {"commit": commit, "modified": None if status is None else bool(status)}
+
+
 def _versions() -> dict[str, str]:
     import mujoco
 
@@ -309,6 +337,7 @@ def evaluate(
             "wall_time": time.perf_counter() - started,
             "ci_method": metrics.CI_METHOD,
             "versions": _versions(),
+            "source": code_source(),
             "command": " ".join(sys.argv),
             "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         },

@@ -58,8 +58,8 @@ spread (min, max). Episodes where a figure is undefined (NaN: e.g. the cost of t
 a robot that did not move, the foothold error of a policy without planner) do not count
 toward it.
 
-Outputs in ``--out-dir``: ``LEADERBOARD.md`` (one table and the command, date and machine
-that made it), ``leaderboard.json`` (``{"config": ..., "entries": {name: {..., "suites":
+Outputs in ``--out-dir``: ``LEADERBOARD.md`` (one table and the command, date, machine and git
+commit that made it), ``leaderboard.json`` (``{"config": ..., "entries": {name: {..., "suites":
 {suite: {figure: {"mean", "ci95", "per_seed", "spread", "n_episodes", "n_seeds"}}}}}}``,
 NaN as null) and ``leaderboard.png`` (success rate per suite and entry, CI error bars).
 
@@ -95,7 +95,14 @@ from typing import Any, Final
 import numpy as np
 
 from baselines import metrics
-from baselines.evaluate import _versions, evaluate, jsonable, machine, write_results
+from baselines.evaluate import (
+    _versions,
+    code_source,
+    evaluate,
+    jsonable,
+    machine,
+    write_results,
+)
 from baselines.policies import (
     AMPLITUDE_ID,
     CROSS_ID,
@@ -449,6 +456,7 @@ def markdown(board: Mapping[str, Any]) -> str:
         f"episode time limit "
         f"{str(cfg['max_time']) + ' s' if cfg['max_time'] is not None else 'the suites'}",
         f"- versions: {', '.join(f'{k} {v}' for k, v in cfg['versions'].items())}",
+        f"- code: {_source_text(cfg.get('source'))}",
         f"- CI: {cfg['ci_method']}",
         f"- wall time: {cfg['wall_time_s']:.0f} s",
         "",
@@ -460,6 +468,16 @@ def markdown(board: Mapping[str, Any]) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _source_text(source: Mapping[str, Any] | None) -> str:
+    """``commit abc1234`` (``, with uncommitted changes``), or why it is unknown."""
+    if not source or not source.get("commit"):
+        return "not a git checkout (commit unknown)"
+    text = f"commit `{source['commit'][:12]}`"
+    if source.get("modified"):
+        text += ", with uncommitted changes"
+    return text
 
 
 def plot(board: Mapping[str, Any], path: Path) -> Path:
@@ -636,6 +654,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     progress = not args.no_progress
     started = time.perf_counter()
+    source = code_source()  # before anything is written next to the code
     command = shlex.join(
         ["python", "-m", "baselines.leaderboard", *(sys.argv[1:] if argv is None else argv)]
     )
@@ -678,6 +697,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "machine": machine(),
             "versions": _versions(),
+            "source": source,
             "wall_time_s": time.perf_counter() - started,
         },
         "entries": board_entries,

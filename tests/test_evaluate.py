@@ -25,7 +25,14 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from baselines import metrics  # noqa: E402
-from baselines.evaluate import evaluate, jsonable, load_results, main, write_results  # noqa: E402
+from baselines.evaluate import (  # noqa: E402
+    code_source,
+    evaluate,
+    jsonable,
+    load_results,
+    main,
+    write_results,
+)
 from baselines.policies import (  # noqa: E402
     FOOTHOLD_ID,
     PolicyLoadError,
@@ -287,6 +294,7 @@ def test_evaluate_end_to_end(tiny_suite: Suite, tmp_path: Path) -> None:
     assert ep["duration"] > 0.0 and ep["steps"] >= 1
     assert ep["gaits"] and ep["gaits"][0] == "trot"
     assert set(res["summary"]) == {"tiny"}
+    assert set(res["config"]["source"]) == {"commit", "modified"}
     path = write_results(res, tmp_path / "r.json")
     loaded = load_results(path)  # strict JSON: NaN became null
     assert loaded["episodes"][0]["outcome"] == ep["outcome"]
@@ -295,6 +303,29 @@ def test_evaluate_end_to_end(tiny_suite: Suite, tmp_path: Path) -> None:
     assert {k: v for k, v in again["episodes"][0].items() if k not in strip} == {
         k: v for k, v in ep.items() if k not in strip
     }
+
+
+def test_code_source_names_the_commit_and_local_changes(tmp_path: Path) -> None:
+    import shutil
+    import subprocess
+
+    assert code_source(tmp_path) == {"commit": None, "modified": None}  # not a checkout
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+
+    def git(*args: str) -> str:
+        cmd = ["git", "-c", "user.name=t", "-c", "user.email=t@t", *args]
+        return subprocess.run(cmd, cwd=tmp_path, check=True, capture_output=True, text=True).stdout
+
+    git("init", "-q")
+    (tmp_path / "a.py").write_text("x = 1\n")
+    git("add", "a.py")
+    git("commit", "-q", "-m", "a")
+    head = git("rev-parse", "HEAD").strip()
+    (tmp_path / "results.json").write_text("{}")  # untracked output: not a change
+    assert code_source(tmp_path) == {"commit": head, "modified": False}
+    (tmp_path / "a.py").write_text("x = 2\n")
+    assert code_source(tmp_path) == {"commit": head, "modified": True}
 
 
 def test_workers_give_the_same_episodes(tiny_suite: Suite) -> None:

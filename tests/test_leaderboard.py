@@ -95,7 +95,7 @@ def test_tiny_leaderboard_outputs(tiny_board: tuple[Path, Path, str]) -> None:
     assert cfg["suites"] == ["flat", "sparse"] and cfg["episodes"] == 1
     assert cfg["split"] == "test" and cfg["train_seeds"] == [0] and cfg["timesteps"] == 64
     assert cfg["command"].startswith("python -m baselines.leaderboard --config small")
-    assert {"created", "machine", "versions", "ci_method", "wall_time_s"} <= set(cfg)
+    assert {"created", "machine", "versions", "source", "ci_method", "wall_time_s"} <= set(cfg)
     assert list(board["entries"]) == ENTRIES
     for name, entry in board["entries"].items():
         assert {"kind", "env_id", "policies", "n_seeds", "aggregate", "suites"} <= set(entry)
@@ -114,6 +114,8 @@ def test_tiny_leaderboard_outputs(tiny_board: tuple[Path, Path, str]) -> None:
     md = (out / "LEADERBOARD.md").read_text()
     assert "| entry | seeds | suite | success % |" in md
     assert cfg["command"] in md and cfg["created"] in md
+    if cfg["source"]["commit"]:  # a git checkout (CI's clean clone is one)
+        assert f"commit `{cfg['source']['commit'][:12]}`" in md
     assert all(f"| {name} |" in md for name in ENTRIES)
     png = (out / "leaderboard.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
