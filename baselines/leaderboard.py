@@ -100,6 +100,7 @@ from baselines.evaluate import (
     code_source,
     evaluate,
     jsonable,
+    load_results,
     machine,
     write_results,
 )
@@ -125,6 +126,8 @@ FIGURES: Final[tuple[tuple[str, str, float, str], ...]] = (
 """(episode figure, table header, display scale, format) of every leaderboard column."""
 IGNORED_TRAIN_ARGS: Final = ("out", "progress")
 """Training arguments that do not make two runs different."""
+BASELINE: Final = "scripted"
+"""The entry every other is compared with, episode by episode (:func:`paired_vs_baseline`)."""
 
 
 @dataclass(frozen=True)
@@ -388,6 +391,47 @@ def evaluate_entry(
     }
 
 
+def _success_by_episode(path: str | Path) -> dict[tuple[str, int], float]:
+    """(suite, index) -> success (0/1) of every episode of a results file."""
+    res = load_results(path)
+    return {(e["suite"], int(e["index"])): float(bool(e["success"])) for e in res["episodes"]}
+
+
+def paired_vs_baseline(
+    board: Mapping[str, Any], baseline: str = BASELINE
+) -> dict[str, dict[str, dict[str, Any]]]:
+    """Success of every entry minus the baseline's, paired episode by episode.
+
+    All entries run the same test episodes, so the difference of one episode is -1, 0 or +1
+    and the figure of an entry is :func:`aggregate` of those differences per training seed
+    (mean and bootstrap CI; several seeds: IQM and the two-level CI): the paired test that
+    a "beats the baseline by 10 points" claim needs, much tighter than comparing two
+    independent intervals. ``flips``: the pairs whose success differs, ``pairs``: all pairs.
+    Read from the per-policy results files the board names; {} without the baseline entry.
+    """
+    if baseline not in board["entries"]:
+        return {}
+    (base_policy,) = board["entries"][baseline]["policies"]
+    base = _success_by_episode(base_policy["results"])
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    for name, entry in board["entries"].items():
+        if name == baseline:
+            continue
+        runs = [_success_by_episode(p["results"]) for p in entry["policies"]]
+        per_suite: dict[str, dict[str, Any]] = {}
+        for suite in board["config"]["suites"]:
+            diffs = [
+                [v - base[k] for k, v in sorted(run.items()) if k[0] == suite and k in base]
+                for run in runs
+            ]
+            fig = aggregate(diffs)
+            fig["pairs"] = sum(len(d) for d in diffs)
+            fig["flips"] = sum(int(x != 0.0) for d in diffs for x in d)
+            per_suite[suite] = fig
+        out[name] = per_suite
+    return out
+
+
 def _as_float(value: Any) -> float:
     if value is None:
         return math.nan
@@ -401,7 +445,7 @@ def _cell(fig: Mapping[str, Any], scale: float, fmt: str, spread: bool) -> str:
     def num(x: Any) -> str:
         return "-" if x is None or not math.isfinite(float(x)) else format(float(x) * scale, fmt)
 
-    if not math.isfinite(float(fig["mean"])):
+    if not math.isfinite(_nan(fig["mean"])):
         return "-"
     lo, hi = fig["ci95"]
     text = f"{num(fig['mean'])} [{num(lo)}, {num(hi)}]"
@@ -431,6 +475,7 @@ def markdown(board: Mapping[str, Any]) -> str:
             row = [name, str(entry["n_seeds"]), suite]
             row += [_cell(figs[f], s, fmt, True) for f, _, s, fmt in FIGURES]
             lines.append("| " + " | ".join(row) + " |")
+    lines += _paired_lines(board)
     lines += ["", "## Entries", ""]
     for name, entry in board["entries"].items():
         specs = ", ".join(f"`{p['spec']}`" for p in entry["policies"]) or "none"
@@ -468,6 +513,40 @@ def markdown(board: Mapping[str, Any]) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _paired_lines(board: Mapping[str, Any]) -> list[str]:
+    """The paired-difference table of ``board["paired"]`` (none without one)."""
+    paired = board.get("paired") or {}
+    if not paired.get("entries"):
+        return []
+    suites = list(board["config"]["suites"])
+    lines = [
+        "",
+        f"## Success against `{paired['baseline']}`, paired by episode",
+        "",
+        f"Percentage points of success above `{paired['baseline']}` on the same test episodes: "
+        "mean of the per-episode differences (-1, 0, +1) [95 % bootstrap CI]; several "
+        "training seeds: IQM across seeds [two-level CI]. In parentheses: pairs whose "
+        "success differs / all pairs. An interval that contains 0 is no evidence either way.",
+        "",
+        "| entry | " + " | ".join(suites) + " |",
+        "|---|" + "---:|" * len(suites),
+    ]
+    for name, per_suite in paired["entries"].items():
+        cells = []
+        for suite in suites:
+            fig = per_suite[suite]
+            if not math.isfinite(_nan(fig["mean"])):
+                cells.append("-")
+                continue
+            lo, hi = (100.0 * _nan(x) for x in fig["ci95"])
+            cells.append(
+                f"{100.0 * _nan(fig['mean']):+.0f} [{lo:+.0f}, {hi:+.0f}] "
+                f"({fig['flips']}/{fig['pairs']})"
+            )
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _source_text(source: Mapping[str, Any] | None) -> str:
@@ -577,6 +656,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out-dir", default=".", help="where the three outputs go (default .)")
     p.add_argument(
+        "--render",
+        metavar="LEADERBOARD_JSON",
+        default=None,
+        help="evaluate nothing: rewrite the outputs of this leaderboard.json into --out-dir "
+        "(other options are ignored)",
+    )
+    p.add_argument(
         "--skip-training",
         action="store_true",
         help="train nothing: use the existing runs in --runs-dir",
@@ -622,6 +708,11 @@ def resolve_config(args: argparse.Namespace) -> Config:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.render is not None:
+        try:
+            return render(Path(args.render), Path(args.out_dir))
+        except ValueError as err:
+            parser.error(f"--render: {err}")
     cfg = resolve_config(args)
     if cfg.episodes < 1 or cfg.workers < 1:
         parser.error("--episodes and --workers must be >= 1")
@@ -702,6 +793,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         },
         "entries": board_entries,
     }
+    write_board(board, out_dir)
+    return 0
+
+
+def write_board(board: dict[str, Any], out_dir: Path) -> tuple[Path, Path, Path]:
+    """Add the paired comparison (``board["paired"]``), write the three outputs."""
+    board["paired"] = {
+        "baseline": BASELINE,
+        "figure": "success",
+        "entries": paired_vs_baseline(board),
+    }
+    out_dir.mkdir(parents=True, exist_ok=True)
     json_path = out_dir / "leaderboard.json"
     json_path.write_text(json.dumps(jsonable(board), indent=2, allow_nan=False) + "\n", "utf-8")
     md_path = out_dir / "LEADERBOARD.md"
@@ -709,6 +812,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     png_path = plot(board, out_dir / "leaderboard.png")
     for path in (md_path, json_path, png_path):
         print(f"wrote {path}")
+    return md_path, json_path, png_path
+
+
+def render(path: Path, out_dir: Path) -> int:
+    """``--render``: rewrite the outputs of an existing leaderboard.json, evaluating nothing
+    (the paired table is recomputed from the per-policy results files it names)."""
+    try:
+        board = json.loads(path.read_text("utf-8"))
+    except (OSError, json.JSONDecodeError) as err:
+        raise ValueError(f"{path}: cannot read: {err}") from err
+    if not isinstance(board, dict) or not {"config", "entries"} <= set(board):
+        raise ValueError(f"{path}: not a leaderboard.json (no 'config' and 'entries')")
+    try:
+        for entry in board["entries"].values():
+            for policy in entry["policies"]:
+                if not Path(policy["results"]).is_file():
+                    raise ValueError(f"{path}: results file {policy['results']} not found")
+        write_board(board, out_dir)
+    except KeyError as err:
+        raise ValueError(f"{path}: not a leaderboard.json (missing {err})") from err
     return 0
 
 

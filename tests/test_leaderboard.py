@@ -71,6 +71,39 @@ def test_entry_parsing_and_bad_entries(capsys: pytest.CaptureFixture[str]) -> No
         lb.main(["--only", "nope"])
 
 
+def _results_file(path: Path, success: dict[tuple[str, int], bool]) -> str:
+    from baselines.evaluate import write_results
+
+    episodes = [{"suite": s, "index": i, "success": ok} for (s, i), ok in success.items()]
+    write_results({"config": {}, "summary": {}, "episodes": episodes}, path)
+    return str(path)
+
+
+def test_paired_differences_match_episode_by_episode(tmp_path: Path) -> None:
+    base = {("a", 0): True, ("a", 1): False, ("a", 2): True, ("a", 3): False}
+    better = {("a", 3): True, ("a", 2): True, ("a", 1): True, ("a", 0): True}  # any order
+    same = dict(base)
+    board = {
+        "config": {"suites": ["a"]},
+        "entries": {
+            "scripted": {"policies": [{"results": _results_file(tmp_path / "b.json", base)}]},
+            "mine": {
+                "policies": [
+                    {"results": _results_file(tmp_path / "m0.json", better)},
+                    {"results": _results_file(tmp_path / "m1.json", same)},
+                    {"results": _results_file(tmp_path / "m2.json", better)},
+                ]
+            },
+        },
+    }
+    fig = lb.paired_vs_baseline(board)["mine"]["a"]
+    assert fig["per_seed"] == pytest.approx([0.5, 0.0, 0.5])  # +2 of 4, 0, +2 of 4
+    assert fig["mean"] == pytest.approx(lb.iqm([0.5, 0.0, 0.5]))
+    assert fig["pairs"] == 12 and fig["flips"] == 4
+    del board["entries"]["scripted"]
+    assert lb.paired_vs_baseline(board) == {}
+
+
 # --------------------------------------------------------------------------- end to end
 
 
@@ -90,7 +123,7 @@ def tiny_board(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, st
 def test_tiny_leaderboard_outputs(tiny_board: tuple[Path, Path, str]) -> None:
     runs, out, _ = tiny_board
     board = json.loads((out / "leaderboard.json").read_text())
-    assert set(board) == {"config", "entries"}
+    assert set(board) == {"config", "entries", "paired"}
     cfg = board["config"]
     assert cfg["suites"] == ["flat", "sparse"] and cfg["episodes"] == 1
     assert cfg["split"] == "test" and cfg["train_seeds"] == [0] and cfg["timesteps"] == 64
@@ -122,6 +155,33 @@ def test_tiny_leaderboard_outputs(tiny_board: tuple[Path, Path, str]) -> None:
     for name in ("ppo_foothold", "ppo_amplitude", "ppo_scratch"):
         assert (runs / f"{name}__seed0" / "model.zip").is_file()
     assert (runs / "eval" / "scripted__policy.json").is_file()
+    paired = board["paired"]
+    assert paired["baseline"] == "scripted" and list(paired["entries"]) == ENTRIES[1:]
+    for name, per_suite in paired["entries"].items():
+        for suite in ("flat", "sparse"):
+            fig = per_suite[suite]
+            assert fig["pairs"] == 1 and fig["flips"] in (0, 1), (name, suite)
+            assert fig["mean"] in (-1.0, 0.0, 1.0) and fig["flips"] == abs(fig["mean"])
+    assert "## Success against `scripted`, paired by episode" in md
+
+
+def test_render_rewrites_the_outputs_without_evaluating(
+    tiny_board: tuple[Path, Path, str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, out, _ = tiny_board
+    assert lb.main(["--render", str(out / "leaderboard.json"), "--out-dir", str(tmp_path)]) == 0
+    for name in ("LEADERBOARD.md", "leaderboard.json"):
+        assert (tmp_path / name).read_text() == (out / name).read_text(), name
+    (tmp_path / "bad.json").write_text('{"config": {}}')
+    with pytest.raises(SystemExit):
+        lb.main(["--render", str(tmp_path / "bad.json")])
+    assert "bad.json: not a leaderboard.json" in capsys.readouterr().err
+    board = json.loads((out / "leaderboard.json").read_text())
+    board["entries"]["blind"]["policies"][0]["results"] = str(tmp_path / "gone.json")
+    (tmp_path / "moved.json").write_text(json.dumps(board))
+    with pytest.raises(SystemExit):
+        lb.main(["--render", str(tmp_path / "moved.json"), "--out-dir", str(tmp_path)])
+    assert "gone.json not found" in capsys.readouterr().err
 
 
 def test_existing_runs_are_reused(
