@@ -5,6 +5,7 @@ Usage (from the repo root)::
     python -m baselines.leaderboard                       # the full leaderboard (hours)
     python -m baselines.leaderboard --config small        # a tiny run (tests, a minute)
     python -m baselines.leaderboard --skip-training       # re-evaluate existing runs only
+    python -m baselines.leaderboard --render leaderboard.json   # rewrite the outputs only
     python -m baselines.leaderboard --entry mine=runs/x/model.zip --entry mine=runs/y/model.zip
     python -m baselines.leaderboard --entry tuned=my_pkg.policies:TunedPolicy --only scripted
 
@@ -58,9 +59,16 @@ spread (min, max). Episodes where a figure is undefined (NaN: e.g. the cost of t
 a robot that did not move, the foothold error of a policy without planner) do not count
 toward it.
 
+Against the baseline (:func:`paired_vs_baseline`): every entry's success minus the
+``scripted`` entry's on the same episodes, episode by episode (-1, 0 or +1), aggregated like
+the other figures, with the number of pairs that flip. It is the paired test behind a claim
+such as "beats the baseline by 10 points"; two independent intervals of 20 episodes overlap
+for almost any pair of entries.
+
 Outputs in ``--out-dir``: ``LEADERBOARD.md`` (one table and the command, date, machine and git
 commit that made it), ``leaderboard.json`` (``{"config": ..., "entries": {name: {..., "suites":
-{suite: {figure: {"mean", "ci95", "per_seed", "spread", "n_episodes", "n_seeds"}}}}}}``,
+{suite: {figure: {"mean", "ci95", "per_seed", "spread", "n_episodes", "n_seeds"}}}}},
+"paired": {"baseline", "figure", "entries": {name: {suite: {..., "pairs", "flips"}}}}}``,
 NaN as null) and ``leaderboard.png`` (success rate per suite and entry, CI error bars).
 
 Configurations (``--config``; each flag given on the command line wins):
