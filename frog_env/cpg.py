@@ -158,17 +158,42 @@ def derivative(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig) -> FloatArray
     ``K (R(theta_ij) (x_j, y_j))`` over ``j != i`` with ``K = cfg.coupling``.
     """
     s = np.asarray(state, dtype=np.float64)
-    th = np.asarray(theta, dtype=np.float64)
+    return _derivative(s, _Coupling.of(theta, cfg, len(s)), cfg)
+
+
+@dataclass(frozen=True, eq=False)
+class _Coupling:
+    """The parts of eqs 1-2 that depend only on theta_ij and K, computed once per step
+    instead of in every RK4 stage: ``rot_x[k, i, j]`` and ``rot_y[k, i, j]`` hold row ``k``
+    of R(theta_ij) (k = 0: x, k = 1: y), ``gain`` K_ij (zero on the diagonal)."""
+
+    rot_x: FloatArray
+    rot_y: FloatArray
+    gain: FloatArray
+
+    @classmethod
+    def of(cls, theta: ArrayLike, cfg: CPGConfig, n: int = N_LEGS) -> _Coupling:
+        th = np.asarray(theta, dtype=np.float64)
+        cos, sin = np.cos(th), np.sin(th)
+        return cls(np.stack([cos, sin]), np.stack([-sin, cos]), cfg.coupling * (1.0 - np.eye(n)))
+
+
+_SWAP_SIGN = np.array([-1.0, 1.0])
+"""(-omega y, +omega x) from omega (y, x): the rotation term of eqs 1-2."""
+
+
+def _derivative(s: FloatArray, c: _Coupling, cfg: CPGConfig) -> FloatArray:
+    """:func:`derivative` of a float64 (n, 2) state with precomputed coupling terms.
+
+    Both equations at once; every element is computed with the same floating-point
+    operations as writing eqs 1 and 2 out separately (negation is exact)."""
     x, y = s[:, 0], s[:, 1]
     growth = cfg.alpha * (cfg.mu - (x * x + y * y))  # eqs 1-3: alpha (mu - r^2)
     omega = frequency(y, cfg)  # eq 4
-    gain = cfg.coupling * (1.0 - np.eye(len(s)))  # K_ij, zero on the diagonal
-    cos, sin = np.cos(th), np.sin(th)
-    couple_x = np.sum(gain * (cos * x[None, :] - sin * y[None, :]), axis=1)
-    couple_y = np.sum(gain * (sin * x[None, :] + cos * y[None, :]), axis=1)
-    dx = growth * x - omega * y + couple_x  # eq 1
-    dy = growth * y + omega * x + couple_y  # eq 2
-    return np.column_stack([dx, dy])
+    # sum_j K_ij R(theta_ij) (x_j, y_j): rows cos x_j - sin y_j and sin x_j + cos y_j
+    couple = (c.gain * (c.rot_x * x + c.rot_y * y)).sum(axis=2)
+    # eq 1: alpha (mu - r^2) x - omega y + coupling; eq 2: ... y + omega x + coupling
+    return growth[:, None] * s + omega[:, None] * s[:, ::-1] * _SWAP_SIGN + couple.T
 
 
 def rk4_step(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig, dt: float) -> FloatArray:
@@ -178,10 +203,14 @@ def rk4_step(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig, dt: float) -> F
     rate ``2 alpha mu`` and the eq 4 switch, about ``b |omega_swing - omega_stance| / 4``).
     """
     s = np.asarray(state, dtype=np.float64)
-    k1 = derivative(s, theta, cfg)
-    k2 = derivative(s + 0.5 * dt * k1, theta, cfg)
-    k3 = derivative(s + 0.5 * dt * k2, theta, cfg)
-    k4 = derivative(s + dt * k3, theta, cfg)
+    return _rk4_step(s, _Coupling.of(theta, cfg, len(s)), cfg, dt)
+
+
+def _rk4_step(s: FloatArray, c: _Coupling, cfg: CPGConfig, dt: float) -> FloatArray:
+    k1 = _derivative(s, c, cfg)
+    k2 = _derivative(s + 0.5 * dt * k1, c, cfg)
+    k3 = _derivative(s + 0.5 * dt * k2, c, cfg)
+    k4 = _derivative(s + dt * k3, c, cfg)
     return s + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
@@ -193,8 +222,9 @@ def integrate(
         raise ValueError(f"substeps must be >= 1, got {substeps}")
     s = np.asarray(state, dtype=np.float64)
     h = dt / substeps
+    c = _Coupling.of(theta, cfg, len(s))
     for _ in range(substeps):
-        s = rk4_step(s, theta, cfg, h)
+        s = _rk4_step(s, c, cfg, h)
     return s
 
 
@@ -306,9 +336,11 @@ class CPG:
         stance = np.zeros(N_LEGS, dtype=bool)
         swing = np.zeros(N_LEGS, dtype=bool)
         h = dt / substeps
+        coupling = _Coupling.of(self.theta, self.cfg)
+        rotating = bool(np.any(self.phase_rate != 0.0))
         for _ in range(substeps):
-            new = rk4_step(self.state, self.theta, self.cfg, h)
-            if np.any(self.phase_rate != 0.0):
+            new = _rk4_step(self.state, coupling, self.cfg, h)
+            if rotating:
                 new = rotate(new, self.phase_rate * h)
             st, sw = crossings(self.state, new)
             stance |= st

@@ -200,6 +200,38 @@ def test_derivative_matches_equations(values: list[float], gait: str, coupling: 
     )
 
 
+def separate_equations(state: np.ndarray, theta: np.ndarray, cfg: CPGConfig) -> np.ndarray:
+    """Eqs 1 and 2 vectorised one at a time (the implementation before the stacked one)."""
+    x, y = state[:, 0], state[:, 1]
+    growth = cfg.alpha * (cfg.mu - (x * x + y * y))
+    omega = frequency(y, cfg)
+    gain = cfg.coupling * (1.0 - np.eye(4))
+    cos, sin = np.cos(theta), np.sin(theta)
+    couple_x = np.sum(gain * (cos * x[None, :] - sin * y[None, :]), axis=1)
+    couple_y = np.sum(gain * (sin * x[None, :] + cos * y[None, :]), axis=1)
+    return np.column_stack([growth * x - omega * y + couple_x, growth * y + omega * x + couple_y])
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(st.floats(-2, 2), min_size=8, max_size=8),
+    st.sampled_from(sorted(GAIT_OFFSETS)),
+    st.floats(0.1, 5.0),
+)
+def test_derivative_is_bit_identical_to_the_separate_equations(
+    values: list[float], gait: str, coupling: float
+) -> None:
+    """The stacked derivative does each element's floating-point operations in the same
+    order: results (published figures) do not move by a rounding error, which in this
+    chaotic system would flip episode outcomes."""
+    cfg = CPGConfig(coupling=coupling)
+    state = np.array(values).reshape(4, 2)
+    theta = phase_differences(GAIT_OFFSETS[gait])
+    np.testing.assert_array_equal(
+        derivative(state, theta, cfg), separate_equations(state, theta, cfg)
+    )
+
+
 def test_uncoupled_unit_circle_turns_counter_clockwise() -> None:
     cfg = CPGConfig(coupling=1e-12)
     state = limit_cycle_state((0.0, 0.25, 0.5, 0.75))
