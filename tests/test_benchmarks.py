@@ -90,3 +90,31 @@ def test_zone_touches_refuses_other_policies_and_skips_clean_episodes(tmp_path, 
     path.write_text(json.dumps({**base, "policy": {"spec": "scripted"}}))
     out = main([str(path)])
     assert out["touches"] == [] and "0 touches in 0 episodes" in capsys.readouterr().out
+
+
+def test_scripted_rate_reports_simulated_over_cpu_time(monkeypatch, tmp_path, capsys) -> None:
+    import json
+    import time
+
+    from benchmarks import scripted_rate
+
+    with pytest.raises(SystemExit):
+        scripted_rate.main(["--episodes", "0"])
+    assert "--episodes must be >= 1, got 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        scripted_rate.main(["--suite", "nowhere"])
+    assert "nowhere" in capsys.readouterr().err
+
+    def short_episode(env, policy, suite, index):  # the timing, not the physics, under test
+        time.sleep(0.01)
+        return {"duration": 2.0}
+
+    monkeypatch.setattr(scripted_rate, "run_episode", short_episode)
+    out = tmp_path / "rate.json"
+    assert scripted_rate.main(["--suite", "flat", "--episodes", "2", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    flat = res["suites"]["flat"]
+    assert flat["episodes"] == 2 and flat["simulated_s"] == 4.0
+    assert flat["realtime_factor_wall"] == pytest.approx(4.0 / flat["wall_s"])
+    assert flat["wall_s"] >= 0.02 and set(res["source"]) == {"commit", "modified"}
+    assert "x" in capsys.readouterr().out
