@@ -32,7 +32,7 @@ from frog_env import constants as C
 from frog_env import intervals, robot, sequencer
 from frog_env.amplitude import AmplitudeConfig, Amplitudes, adjust
 from frog_env.control import ControlConfig, InverseDynamics, actuator_command
-from frog_env.cpg import CPG, CPGConfig, gait_offsets, normalised, rk4_step
+from frog_env.cpg import CPG, CPGConfig, gait_offsets, normalised
 from frog_env.joint_targets import JointTargetConfig, joint_targets, joints_from_leg, leg_angles
 from frog_env.perception import ForbiddenMap
 from frog_env.planner import Plan, PlannerConfig, blind_plan, plan_period, steps_free
@@ -1076,7 +1076,7 @@ class ScriptedController:
 
     def _torques(self, data: mujoco.MjData) -> FloatArray:
         q_des = self._targets_at(self.cpg.state, self._stance_angles(0))
-        ahead = rk4_step(self.cpg.state, self.cpg.theta, self.cpg.cfg, self.dt)
+        ahead = self.cpg.peek(self.dt)
         # A leg waiting at lift-off (sequencer) stays put: its look-ahead would cross into
         # the swing and the velocity/acceleration feed-forward would kick the foot off.
         waiting = self._deferred

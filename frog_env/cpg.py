@@ -228,6 +228,11 @@ def integrate(
     return s
 
 
+def _read_only(a: FloatArray) -> FloatArray:
+    a.setflags(write=False)
+    return a
+
+
 def limit_cycle_state(offsets: ArrayLike, phase0: float = 0.0) -> FloatArray:
     """Unit-circle state with phi_i = phase0 - 2 pi o_i (rad), shape (4, 2).
 
@@ -305,7 +310,7 @@ class CPG:
     def __init__(self, cfg: CPGConfig | None = None, gait: str = "trot", phase0: float = 0.0):
         self.cfg: CPGConfig = CPGConfig() if cfg is None else cfg
         self.gait: str = gait
-        self.theta: FloatArray = phase_differences(gait_offsets(gait))
+        self.theta: FloatArray = _read_only(phase_differences(gait_offsets(gait)))
         self.state: FloatArray = limit_cycle_state(gait_offsets(gait), phase0)
         self.time: float = 0.0
         self.phase_rate: FloatArray = np.zeros(N_LEGS)
@@ -313,10 +318,11 @@ class CPG:
         substep (extension: explicit phase control at gait switches; 0 = the paper's CPG)."""
         none = np.zeros(N_LEGS, dtype=bool)
         self.last_events: tuple[BoolArray, BoolArray] = (none, none.copy())
+        self._coupling_cache: tuple[FloatArray, CPGConfig, _Coupling] | None = None
 
     def set_gait(self, gait: str) -> None:
         """Command a new gait: new theta_ij (eqs 1-2), state untouched."""
-        self.theta = phase_differences(gait_offsets(gait))
+        self.theta = _read_only(phase_differences(gait_offsets(gait)))
         self.gait = gait
 
     def set_config(self, cfg: CPGConfig) -> None:
@@ -336,10 +342,10 @@ class CPG:
         stance = np.zeros(N_LEGS, dtype=bool)
         swing = np.zeros(N_LEGS, dtype=bool)
         h = dt / substeps
-        coupling = _Coupling.of(self.theta, self.cfg)
+        coupling = self._coupling()
         rotating = bool(np.any(self.phase_rate != 0.0))
         for _ in range(substeps):
-            new = _rk4_step(self.state, coupling, self.cfg, h)
+            new = _rk4_step(np.asarray(self.state, dtype=np.float64), coupling, self.cfg, h)
             if rotating:
                 new = rotate(new, self.phase_rate * h)
             st, sw = crossings(self.state, new)
@@ -349,6 +355,20 @@ class CPG:
         self.time += dt
         self.last_events = (stance, swing)
         return self.state
+
+    def peek(self, dt: float) -> FloatArray:
+        """The state one RK4 step of ``dt`` (s) ahead, without the ``phase_rate`` rotation
+        and without changing the CPG (a look-ahead, e.g. for the feed-forward)."""
+        return _rk4_step(np.asarray(self.state, dtype=np.float64), self._coupling(), self.cfg, dt)
+
+    def _coupling(self) -> _Coupling:
+        """The coupling terms of the current ``theta`` and ``cfg``, recomputed only when
+        either object is replaced (``theta`` is read-only, so it cannot change in place)."""
+        cache = self._coupling_cache
+        if cache is None or cache[0] is not self.theta or cache[1] is not self.cfg:
+            cache = (self.theta, self.cfg, _Coupling.of(self.theta, self.cfg))
+            self._coupling_cache = cache
+        return cache[2]
 
     def phases(self) -> FloatArray:
         """Current phase of each leg (rad, [0, 2 pi)), ``LEGS`` order."""

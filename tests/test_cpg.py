@@ -389,3 +389,22 @@ def test_substeps_record_events_of_every_substep() -> None:
     b.step(0.02)
     np.testing.assert_array_equal(a.last_events[0], b.last_events[0])
     assert a.last_events[0][LEG_INDEX["RF"]]
+
+
+def test_cpg_step_and_peek_follow_gait_and_config_changes() -> None:
+    """The cached coupling terms are those of the current theta and cfg: after set_gait and
+    set_config, step and peek equal the free functions on the new values, bit for bit."""
+    cpg = CPG(CPGConfig(), gait="trot", phase0=0.3)
+    with pytest.raises(ValueError):
+        cpg.theta[0, 1] = 1.0  # read-only: the cache cannot go stale in place
+    for change in (
+        lambda: None,
+        lambda: cpg.set_gait("walk"),
+        lambda: cpg.set_config(CPGConfig(coupling=2.0)),
+    ):
+        change()
+        before = cpg.state.copy()
+        np.testing.assert_array_equal(cpg.peek(0.002), rk4_step(before, cpg.theta, cpg.cfg, 0.002))
+        np.testing.assert_array_equal(cpg.state, before)  # peek changes nothing
+        after = cpg.step(0.01, substeps=5)
+        np.testing.assert_array_equal(after, integrate(before, cpg.theta, cpg.cfg, 0.01, 5))
