@@ -58,6 +58,7 @@ class InverseDynamics:
         self._jac = np.zeros((3, model.nv))
         self._M = np.zeros((model.nv, model.nv))
         self._dofs = [ids.joint_dof[2 * i : 2 * i + 2] for i in range(C.N_LEGS)]
+        self._blocks = [np.ix_(dofs, dofs) for dofs in self._dofs]  # each leg's block of M
 
     def torques(
         self, data: mujoco.MjData, qdd_des: FloatArray, stance: NDArray[np.bool_]
@@ -69,9 +70,9 @@ class InverseDynamics:
         n_stance = max(int(np.count_nonzero(stance)), 1)
         share = self.trunk_mass / n_stance
         tau = np.empty(2 * C.N_LEGS)
-        for i, dofs in enumerate(self._dofs):
+        for i, (dofs, block) in enumerate(zip(self._dofs, self._blocks, strict=True)):
             qdd = qdd_des[2 * i : 2 * i + 2]
-            t = self._M[np.ix_(dofs, dofs)] @ qdd + bias[dofs]
+            t = self._M[block] @ qdd + bias[dofs]
             if stance[i]:
                 mujoco.mj_jacSite(m, data, self._jac, None, int(ids.foot_sites[i]))
                 J = self._jac[:, dofs]
