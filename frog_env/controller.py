@@ -65,7 +65,7 @@ class ControllerConfig:
     joints: JointTargetConfig = field(default_factory=JointTargetConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
     trot: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(0.8, 0.75))
-    walk: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(1.2, 0.8))
+    walk: CPGConfig = field(default_factory=lambda: CPGConfig.from_timing(1.0, 0.8))
     walk_gait: Literal["walk", "crawl"] = "crawl"
     """CPG offsets of the planner's walk periods: "walk", the paper's diagonal sequence
     RF -> LH -> RH -> LF, or "crawl" (default, extension), the lateral sequence
