@@ -135,6 +135,11 @@ class ControllerConfig:
     anchor_lag: float = 0.06
     """Largest distance (m) the reference may lag behind the measured trunk: a trunk that runs
     ahead of it is braked by the stance legs, but not pulled back further than this."""
+    stop_anchor_lag: float = 0.12
+    """Extension: ``anchor_lag`` (m) while stopping. With 0.06 the stance legs let a trunk
+    still moving at the stop drag their reference along and barely braked it: in
+    impassable test 175 the trunk sped up from 0.14 to 0.26 m/s after the stop plan, ran
+    0.3 m past the fore feet standing at the strip and pitched over."""
     ground_seek: bool = True
     """Extension: lengthen a stance leg whose foot hangs in the air (``_seek_ground``)."""
     seek_rate: float = 0.15
@@ -182,6 +187,8 @@ class ControllerConfig:
             "max_heading_step",
             "velocity_time_constant",
             "zone_clamp",
+            "anchor_lag",
+            "stop_anchor_lag",
         ):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
@@ -371,6 +378,8 @@ class ScriptedController:
         self._v_prev = self.v_cmd
         if gating:
             self._gate_lift_offs(data)
+        elif self.stopping:
+            self._gate_stop_lift_offs(data)
         if self._events[1][RF] and self._rf_pending:
             self._rf_pending = False
             self.swung[RF] = True
@@ -705,6 +714,44 @@ class ScriptedController:
         if defer.any():
             self._defer_lift_off(defer)
 
+    def _gate_stop_lift_offs(self, data: mujoco.MjData) -> None:
+        """Extension: the lift-offs of a stop.
+
+        A leg whose stop swing would carry its foot back across a zone (``_crosses_back``)
+        stays planted: it counts as having made its stop swing without lifting. It had
+        just strided over a small mark before the strip, and swinging it back under its hip
+        dropped it in the mark (impassable test 0, 10, 14), while stepping in place asks a
+        foot far ahead of its hip for more than the 0.4 rad bound and it lands short, in the
+        mark (validation 12, 29).
+
+        In a walk rhythm (sequencer on) any other lift-off waits until the other three feet
+        are down (``sequencer.support_ready``), one leg at a time. The walk's gates are off
+        once the robot stops; without this one the legs they had held at lift-off all went
+        at once (impassable test 179: four feet in the air 0.1 s after the stop plan, the
+        trunk dropped 13 cm and pitched over)."""
+        _, swing_started = self._events
+        if not swing_started.any():
+            return
+        one_at_a_time = self.cpg.gait != "trot" and self.cfg.sequencer.enabled
+        in_swing = (self.cpg.state[:, 1] < 0.0) & ~swing_started
+        loaded = self._feet_down(data)
+        feet_x = robot.foot_positions(data, self.ids)[:, 0]
+        t_swing = np.pi / self.cpg.cfg.omega_swing
+        defer = np.zeros(C.N_LEGS, dtype=bool)
+        for i in np.nonzero(swing_started)[0]:
+            hip_td = float(self._hips[i]) + self._v * t_swing
+            if self._crosses_back(int(i), self._stop_target(int(i), hip_td), float(feet_x[i])):
+                defer[i] = True
+                self._stop_swings[i] = True
+                continue
+            others = in_swing & (np.arange(C.N_LEGS) != i)
+            if not one_at_a_time or sequencer.support_ready(int(i), others, loaded):
+                in_swing[i] = True
+            else:
+                defer[i] = True
+        if defer.any():
+            self._defer_lift_off(defer)
+
     def _trot_phases(self) -> None:
         """At a walk -> trot switch (RF has just lifted off, the other feet are down): put
         the oscillators on the trot pattern at once instead of leaving it to the coupling,
@@ -838,6 +885,10 @@ class ScriptedController:
             self.amps.theta_plus.copy(), tm, self.amps.u.copy(), self.amps.clipped.copy()
         )
 
+    def _anchor_lag(self) -> float:
+        """``anchor_lag``, or ``stop_anchor_lag`` while stopping."""
+        return self.cfg.stop_anchor_lag if self.stopping else self.cfg.anchor_lag
+
     def _sweep_stances(self) -> None:
         """ "velocity" stance mode: every stance foot moves back relative to its hip at the
         commanded trunk speed (plus the heading correction); theta-_i is where the sweep has
@@ -883,7 +934,7 @@ class ScriptedController:
             lead = self.cfg.anchor_lead
             self.x_des = float(
                 np.clip(
-                    self.x_des + max(self.v_cmd, 0.0) * self.dt, x - self.cfg.anchor_lag, x + lead
+                    self.x_des + max(self.v_cmd, 0.0) * self.dt, x - self._anchor_lag(), x + lead
                 )
             )
             hip_des = self._hips + (self.x_des - x) + self._steer_acc
@@ -975,9 +1026,30 @@ class ScriptedController:
         """Where a swing caught by a stop plan lands: under its hip at touchdown, unless that
         is forbidden; then at the near (rear) edge of the inflated interval in the way,
         pulled back by ``planner.edge_clearance``. Without this a foot set down under a hip
-        that has passed a strip's edge lands in the strip."""
+        that has passed a strip's edge lands in the strip.
+
+        A foot that lifted off beyond a forbidden interval lying between it and that landing
+        point steps in place instead (lands at its lift-off x). A foot that has just strided
+        over a small mark ahead of the strip otherwise swung back across the mark and often
+        landed in it: 174 of 200 ``impassable`` test layouts stopped cleanly without this
+        rule, 184 with it."""
+        target = self._stop_target(leg, hip_td)
+        lift = float(self._liftoff_x[leg])
+        return lift if self._crosses_back(leg, target, lift) else target
+
+    def _stop_target(self, leg: int, hip_td: float) -> float:
+        """Under the hip at touchdown, or ``edge_clearance`` behind the inflated interval
+        that point lies in (``_stop_foothold``)."""
         edge = self._near_edge(leg, hip_td)
         return hip_td if edge is None else edge - self.cfg.planner.edge_clearance
+
+    def _crosses_back(self, leg: int, target: float, foot: float) -> bool:
+        """Whether moving ``leg``'s foot back from ``foot`` to ``target`` (world x, m) passes
+        over an inflated forbidden interval of its track."""
+        if self._fmap is None or target >= foot:
+            return False
+        track = intervals.inflate(self._fmap.tracks[C.LEG_TRACK[leg]], self.cfg.planner.margin)
+        return bool(np.any((track[:, 0] < foot) & (track[:, 1] > target)))
 
     def _near_edge(self, leg: int, x: float) -> float | None:
         """Near (rear) edge (m) of the inflated forbidden interval of ``leg``'s track that

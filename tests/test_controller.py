@@ -146,10 +146,26 @@ def test_a_swing_caught_by_a_stop_lands_behind_the_strip_not_under_its_hip() -> 
     track = np.array([[1.0, 2.0]])
     ctl._fmap = ForbiddenMap((track, track))
     planner = ctl.cfg.planner
+    ctl._liftoff_x[0] = 0.4  # lifted off behind the strip
     assert ctl._stop_foothold(0, 0.5) == 0.5  # free ground: under the hip
     edge = 1.0 - planner.margin - planner.edge_clearance
     assert ctl._stop_foothold(0, 1.5) == pytest.approx(edge)
     assert ctl._stop_foothold(0, 1.0 - planner.margin / 2) == pytest.approx(edge)
+
+
+def test_a_stop_swing_never_carries_a_foot_back_across_a_zone() -> None:
+    """A foot that lifted off beyond a zone (it had strided over it) steps in place when the
+    stop would set it down under a hip still behind (or inside) that zone; without a zone in
+    between it goes under its hip as before."""
+    u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
+    ctl = u.controller
+    track = np.array([[1.0, 1.2]])
+    ctl._fmap = ForbiddenMap((track, track))
+    ctl._liftoff_x[0] = 1.5
+    assert ctl._stop_foothold(0, 0.9) == 1.5  # hip behind the zone: in place
+    assert ctl._stop_foothold(0, 1.1) == 1.5  # hip inside the zone: in place
+    assert ctl._stop_foothold(0, 1.4) == 1.4  # nothing in between: under the hip
+    assert ctl._stop_foothold(0, 1.7) == 1.7  # ahead of the foot: under the hip
 
 
 @pytest.mark.parametrize("hold", [True, False])
@@ -265,3 +281,62 @@ def test_an_anchored_foot_is_not_commanded_into_a_zone() -> None:
     )
     with pytest.raises(ValueError, match="zone_clamp"):
         ControllerConfig(zone_clamp=-0.01)
+
+
+def test_a_stop_after_a_walk_lifts_one_leg_at_a_time_and_comes_to_rest() -> None:
+    """Impassable test layout 179: the stop plan comes after a walk. Without the stop gate
+    all four legs the walk's sequencer had held at lift-off went at once (the trunk dropped
+    13 cm and the robot fell); with it at most one foot is in the air while stopping, and
+    the robot comes to rest before the strip."""
+    from baselines.suites import get_suite
+
+    suite = get_suite("impassable")
+    env = gym.make("frog_env/FrogCrossFoothold-v0", **suite.env_kwargs)
+    env.reset(seed=suite.episode_seed(179, "test"), options={"layout": suite.layout(179, "test")})
+    ctl = env.unwrapped.controller
+    in_air: list[int] = []
+    finish = ctl.finish
+
+    def logged(data: mujoco.MjData) -> np.ndarray:
+        out = finish(data)
+        if ctl.stopping and not ctl.halted and ctl.cpg.gait != "trot":
+            in_air.append(int(np.sum(ctl.cpg.state[:, 1] < 0.0)))
+        return out
+
+    ctl.finish = logged
+    info: dict = {}
+    for _ in range(40):
+        _, _, terminated, truncated, info = env.step(np.zeros(4, np.float32))
+        if terminated or truncated:
+            break
+    assert in_air and max(in_air) == 1
+    assert info["stopped"] and not info["fell"] and env.unwrapped.violations == 0
+
+
+def test_a_foot_past_a_mark_stays_planted_in_a_stop() -> None:
+    """Impassable test layout 10: RF strides over a small mark just before the stop plan.
+    Its stop swing would carry it back across the mark (under its hip, or behind the mark):
+    it stays planted instead, and no foot lands in a zone."""
+    from baselines.suites import get_suite
+
+    suite = get_suite("impassable")
+    env = gym.make("frog_env/FrogCrossFoothold-v0", **suite.env_kwargs)
+    env.reset(seed=suite.episode_seed(10, "test"), options={"layout": suite.layout(10, "test")})
+    ctl = env.unwrapped.controller
+    planted: set[int] = set()
+    crosses_back = ctl._crosses_back
+
+    def logged(leg: int, target: float, foot: float) -> bool:
+        out = crosses_back(leg, target, foot)
+        if out and ctl.stopping:
+            planted.add(leg)
+        return out
+
+    ctl._crosses_back = logged
+    info: dict = {}
+    for _ in range(40):
+        _, _, terminated, truncated, info = env.step(np.zeros(4, np.float32))
+        if terminated or truncated:
+            break
+    assert C.LEG_INDEX["RF"] in planted
+    assert info["stopped"] and not info["fell"] and env.unwrapped.violations == 0
