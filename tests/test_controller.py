@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import frog_env  # noqa: F401
+from baselines.suites import get_suite
 from frog_env import constants as C
 from frog_env import robot
 from frog_env.amplitude import AmplitudeConfig, Amplitudes
@@ -283,16 +284,31 @@ def test_an_anchored_foot_is_not_commanded_into_a_zone() -> None:
         ControllerConfig(zone_clamp=-0.01)
 
 
+def impassable_episode(index: int) -> gym.Env:
+    """``FrogCrossFoothold-v0`` reset on test layout ``index`` of the impassable suite."""
+    suite = get_suite("impassable")
+    env = gym.make("frog_env/FrogCrossFoothold-v0", **suite.env_kwargs)
+    layout = suite.layout(index, "test")
+    env.reset(seed=suite.episode_seed(index, "test"), options={"layout": layout})
+    return env
+
+
+def run_to_end(env: gym.Env, max_steps: int = 40) -> dict:
+    """Zero actions until the episode ends (or ``max_steps`` periods); the last info."""
+    info: dict = {}
+    for _ in range(max_steps):
+        _, _, terminated, truncated, info = env.step(np.zeros(4, np.float32))
+        if terminated or truncated:
+            break
+    return info
+
+
 def test_a_stop_after_a_walk_lifts_one_leg_at_a_time_and_comes_to_rest() -> None:
     """Impassable test layout 179: the stop plan comes after a walk. Without the stop gate
     all four legs the walk's sequencer had held at lift-off went at once (the trunk dropped
     13 cm and the robot fell); with it at most one foot is in the air while stopping, and
     the robot comes to rest before the strip."""
-    from baselines.suites import get_suite
-
-    suite = get_suite("impassable")
-    env = gym.make("frog_env/FrogCrossFoothold-v0", **suite.env_kwargs)
-    env.reset(seed=suite.episode_seed(179, "test"), options={"layout": suite.layout(179, "test")})
+    env = impassable_episode(179)
     ctl = env.unwrapped.controller
     in_air: list[int] = []
     finish = ctl.finish
@@ -304,11 +320,7 @@ def test_a_stop_after_a_walk_lifts_one_leg_at_a_time_and_comes_to_rest() -> None
         return out
 
     ctl.finish = logged
-    info: dict = {}
-    for _ in range(40):
-        _, _, terminated, truncated, info = env.step(np.zeros(4, np.float32))
-        if terminated or truncated:
-            break
+    info = run_to_end(env)
     assert in_air and max(in_air) == 1
     assert info["stopped"] and not info["fell"] and env.unwrapped.violations == 0
 
@@ -317,11 +329,7 @@ def test_a_foot_past_a_mark_stays_planted_in_a_stop() -> None:
     """Impassable test layout 10: RF strides over a small mark just before the stop plan.
     Its stop swing would carry it back across the mark (under its hip, or behind the mark):
     it stays planted instead, and no foot lands in a zone."""
-    from baselines.suites import get_suite
-
-    suite = get_suite("impassable")
-    env = gym.make("frog_env/FrogCrossFoothold-v0", **suite.env_kwargs)
-    env.reset(seed=suite.episode_seed(10, "test"), options={"layout": suite.layout(10, "test")})
+    env = impassable_episode(10)
     ctl = env.unwrapped.controller
     planted: set[int] = set()
     crosses_back = ctl._crosses_back
@@ -333,10 +341,6 @@ def test_a_foot_past_a_mark_stays_planted_in_a_stop() -> None:
         return out
 
     ctl._crosses_back = logged
-    info: dict = {}
-    for _ in range(40):
-        _, _, terminated, truncated, info = env.step(np.zeros(4, np.float32))
-        if terminated or truncated:
-            break
+    info = run_to_end(env)
     assert C.LEG_INDEX["RF"] in planted
     assert info["stopped"] and not info["fell"] and env.unwrapped.violations == 0
