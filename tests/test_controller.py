@@ -124,7 +124,7 @@ def test_blind_mode_never_walks() -> None:
 def test_controller_config_rejects_bad_values() -> None:
     with pytest.raises(ValueError, match="heading_gain"):
         ControllerConfig(heading_gain=float("nan"))
-    with pytest.raises(ValueError, match="stop_anchor_lag=-0.1"):
+    with pytest.raises(ValueError, match=r"stop_anchor_lag=-0\.1"):
         ControllerConfig(stop_anchor_lag=-0.1)
     with pytest.raises(ValueError, match="mode"):
         ControllerConfig(mode="teleport")  # type: ignore[arg-type]
