@@ -1029,10 +1029,11 @@ class ScriptedController:
         that has passed a strip's edge lands in the strip.
 
         A foot that lifted off beyond a forbidden interval lying between it and that landing
-        point steps in place instead (lands at its lift-off x). A foot that has just strided
+        point steps in place instead (lands at its lift-off x): a foot that has just strided
         over a small mark ahead of the strip otherwise swung back across the mark and often
-        landed in it: 174 of 200 ``impassable`` test layouts stopped cleanly without this
-        rule, 184 with it."""
+        landed in it. Measured for every stop swing before ``_gate_stop_lift_offs`` kept
+        such legs planted (it now applies to a leg already in the air at the stop): 174 of
+        200 ``impassable`` test layouts stopped cleanly without the rule, 184 with it."""
         target = self._stop_target(leg, hip_td)
         lift = float(self._liftoff_x[leg])
         return lift if self._crosses_back(leg, target, lift) else target
@@ -1046,17 +1047,24 @@ class ScriptedController:
     def _crosses_back(self, leg: int, target: float, foot: float) -> bool:
         """Whether moving ``leg``'s foot back from ``foot`` to ``target`` (world x, m) passes
         over an inflated forbidden interval of its track."""
-        if self._fmap is None or target >= foot:
+        track = self._inflated_track(leg)
+        if track is None or target >= foot:
             return False
-        track = intervals.inflate(self._fmap.tracks[C.LEG_TRACK[leg]], self.cfg.planner.margin)
         return bool(np.any((track[:, 0] < foot) & (track[:, 1] > target)))
+
+    def _inflated_track(self, leg: int) -> FloatArray | None:
+        """``leg``'s track of the current map, inflated by the planner's margin; None before
+        the first map."""
+        if self._fmap is None:
+            return None
+        return intervals.inflate(self._fmap.tracks[C.LEG_TRACK[leg]], self.cfg.planner.margin)
 
     def _near_edge(self, leg: int, x: float) -> float | None:
         """Near (rear) edge (m) of the inflated forbidden interval of ``leg``'s track that
         holds world ``x``; None if ``x`` is free or there is no map yet."""
-        if self._fmap is None:
+        track = self._inflated_track(leg)
+        if track is None:
             return None
-        track = intervals.inflate(self._fmap.tracks[C.LEG_TRACK[leg]], self.cfg.planner.margin)
         k = intervals.covering(track, x)
         return None if k < 0 else float(track[k, 0])
 
