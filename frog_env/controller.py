@@ -323,6 +323,11 @@ class ScriptedController:
             th = float(np.arcsin(0.5 * H_st / self.cfg.amplitude.leg_length))
             self.planned = Amplitudes(np.full(C.N_LEGS, th), np.full(C.N_LEGS, th))
 
+    @property
+    def forbidden_map(self) -> ForbiddenMap | None:
+        """The perceived map the last period was planned on (None before the first)."""
+        return self._fmap
+
     # ---- per control step -----------------------------------------------------------------
     def command(self, data: mujoco.MjData, fmap: ForbiddenMap) -> FloatArray:
         """Actuator commands (ctrl, 8) for this control step: advance, commit, finish."""

@@ -100,6 +100,23 @@ def contains(intervals: ArrayLike, x: float) -> bool:
     return covering(intervals, x) >= 0
 
 
+def gaps(intervals: ArrayLike, x: float, cap: float) -> tuple[float, float]:
+    """Free distance (m) from ``x`` to the set ahead (+x) and behind (-x), each at most
+    ``cap``; (0, 0) when ``x`` lies strictly inside an interval. ``intervals`` must be
+    normalised; an edge counts as free, as in :func:`covering`."""
+    if not (np.isfinite(cap) and cap >= 0):
+        raise ValueError(f"cap must be finite and >= 0, got {cap!r}")
+    arr = np.asarray(intervals, dtype=np.float64)
+    if covering(arr, x) >= 0:
+        return 0.0, 0.0
+    ahead = arr[arr[:, 0] >= x, 0] - x if len(arr) else arr
+    behind = x - arr[arr[:, 1] <= x, 1] if len(arr) else arr
+    return (
+        float(min(cap, np.min(ahead))) if len(ahead) else float(cap),
+        float(min(cap, np.min(behind))) if len(behind) else float(cap),
+    )
+
+
 def longest(intervals: ArrayLike) -> float:
     """Length (m) of the longest interval of the merged set, 0 for an empty set."""
     arr = merge(intervals)

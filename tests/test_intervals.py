@@ -96,3 +96,32 @@ def test_inflate_is_monotone(sets: np.ndarray, m1: float, m2: float, extra: list
 def test_inflate_rejects_bad_margin(margin: float) -> None:
     with pytest.raises(ValueError, match="margin"):
         iv.inflate([[0.0, 1.0]], margin)
+
+
+def test_gaps_measure_free_distance_to_the_set_on_each_side() -> None:
+    track = np.array([[1.0, 1.3], [2.0, 2.2]])
+    assert iv.gaps(track, 1.6, 0.5) == pytest.approx((0.4, 0.3))
+    assert iv.gaps(track, 0.2, 0.5) == pytest.approx((0.5, 0.5))  # capped
+    assert iv.gaps(track, 1.1, 0.5) == (0.0, 0.0)  # inside
+    assert iv.gaps(track, 1.3, 0.5) == pytest.approx((0.5, 0.0))  # an edge is free
+    assert iv.gaps(np.zeros((0, 2)), 1.0, 0.5) == (0.5, 0.5)
+    with pytest.raises(ValueError, match="cap"):
+        iv.gaps(track, 1.0, -1.0)
+
+
+@given(raw=interval_sets(), x=coord, cap=st.floats(0.0, 2.0))
+def test_gaps_never_reach_into_the_set(raw: np.ndarray, x: float, cap: float) -> None:
+    track = iv.merge(raw)
+    ahead, behind = iv.gaps(track, x, cap)
+    assert 0.0 <= ahead <= cap and 0.0 <= behind <= cap
+    if iv.contains(track, x):
+        assert ahead == behind == 0.0
+    else:
+        # Every point strictly between x - behind and x + ahead is free, and a gap below
+        # the cap ends on an edge of the set.
+        inner = np.linspace(x - behind, x + ahead, 11)[1:-1]
+        assert not any(iv.contains(track, float(y)) for y in inner)
+        if ahead < cap:
+            assert np.isclose(track[:, 0], x + ahead).any()
+        if behind < cap:
+            assert np.isclose(track[:, 1], x - behind).any()

@@ -153,3 +153,28 @@ def test_a_foothold_step_earns_the_sum_of_its_control_steps_rewards() -> None:
     assert per_period["reward_forward"] > 50.0  # ~ metres travelled / 0.02 s
     for k in keys:
         assert per_period[k] == pytest.approx(per_step[k], rel=1e-6, abs=1e-6), k
+
+
+def test_the_foothold_observation_reports_each_proposed_foothold_s_clearance() -> None:
+    env = gym.make("frog_env/FrogCrossFoothold-v0")
+    obs, _ = env.reset(seed=3, options={"layout": LAYOUT})
+    u = env.unwrapped
+    names = list(u.observation_structure)
+    start = sum(u.observation_structure[n] for n in names[: names.index("proposal_clearance")])
+    seen_near = False
+    for _ in range(PERIODS + 4):
+        clearance = obs[start : start + 8]
+        ctl = u.controller
+        for i, x in enumerate(ctl.plan.footholds):
+            zones = ctl.forbidden_map.tracks[C.LEG_TRACK[i]]
+            ahead = [lo - x for lo, _ in zones if lo >= x]
+            behind = [x - hi for _, hi in zones if hi <= x]
+            expect = (min([0.5, *ahead]), min([0.5, *behind]))
+            if any(lo < x < hi for lo, hi in zones):
+                expect = (0.0, 0.0)
+            assert clearance[[i, 4 + i]] == pytest.approx(expect, abs=1e-6)
+        seen_near |= bool(np.any(clearance < 0.3))
+        obs, _, term, trunc, _ = env.step(np.zeros(4, np.float32))
+        if term or trunc:
+            break
+    assert seen_near  # the layout's zones come within 0.3 m of a proposed foothold

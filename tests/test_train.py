@@ -125,7 +125,7 @@ def test_space_mismatch_refused(run_dir: Path, tmp_path: Path, capsys) -> None:
     cfg_path.write_text(json.dumps(cfg))
     with pytest.raises(PolicyLoadError, match=rf"{model}: the model's observation_space") as err:
         load_policy(str(model))
-    assert "Box(103,) float32 does not match frog_env/FrogCross-v0's Box(91,)" in str(err.value)
+    assert "Box(111,) float32 does not match frog_env/FrogCross-v0's Box(91,)" in str(err.value)
     assert evaluate_main(["--policy", str(model), "--suite", "flat", "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert str(model) in err and CROSS_ID in err

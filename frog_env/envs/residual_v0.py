@@ -15,7 +15,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from frog_env import constants as C
-from frog_env import robot
+from frog_env import intervals, robot
 from frog_env.controller import ControllerConfig, ScriptedController
 from frog_env.envs.base import FrogBaseEnv
 from frog_env.envs.frog_cross_v0 import check_action
@@ -29,13 +29,17 @@ MAX_PERIOD_STEPS = 600
 STEP_RESIDUAL_SCALE = 0.10
 """Default ``step_residual_scale`` of ``FrogCrossFoothold-v0`` (m per unit action)."""
 GAITS = ("trot", "walk", "stop")
+CLEARANCE_CAP = 0.5
+"""Largest clearance (m) reported in ``proposal_clearance`` (more is "far")."""
 PROPOSAL_PARTS = {
     "proposal_steps": 4,
     "proposal_hip_displacement": 1,
     "proposal_gait": 3,
     "feet_x": 4,
+    "proposal_clearance": 8,
 }
-"""Observation parts the residual ids append: the planner's proposal and the feet (12)."""
+"""Observation parts the residual ids append: the planner's proposal, the feet and the
+proposed footholds' clearances to the perceived zones (20)."""
 AMPLITUDE_PARTS = {"theta_plus": 4, "theta_minus": 4, "cpg_state": 8}
 """Further parts of ``FrogCrossAmplitude-v0``: current amplitudes and CPG state (16)."""
 
@@ -146,7 +150,8 @@ class _ScriptedEnv(FrogBaseEnv):
         }
 
     def _controller_features(self) -> NDArray[np.float64]:
-        """Planner proposal (S_i, H, gait one-hot) and feet relative to the trunk (m)."""
+        """Planner proposal (S_i, H, gait one-hot), feet relative to the trunk (m) and the
+        proposed footholds' clearances (:meth:`_clearances`)."""
         ctl = self.controller
         assert ctl is not None
         plan = ctl.plan
@@ -155,7 +160,26 @@ class _ScriptedEnv(FrogBaseEnv):
         gait = "trot" if plan is None else ("stop" if plan.stop else plan.gait)
         one_hot = np.array([g == gait for g in GAITS], dtype=np.float64)
         feet = self.data.site_xpos[self.sim.ids.foot_sites][:, 0] - self.data.qpos[0]
-        return np.concatenate([steps, [H], one_hot, feet])
+        return np.concatenate([steps, [H], one_hot, feet, self._clearances()])
+
+    def _clearances(self) -> NDArray[np.float64]:
+        """Free distance (m) from each proposed foothold to the nearest perceived zone of its
+        track ahead, then behind (LF, RF, LH, RH ahead; then behind), capped at
+        ``CLEARANCE_CAP``; 0 and 0 for a foothold inside a zone.
+
+        The map part of the observation samples the zones every 5 cm from the trunk
+        forward; these say how far a residual can move each foothold before it lands in
+        one, at the resolution the residual acts on."""
+        ctl = self.controller
+        assert ctl is not None
+        out = np.full(2 * C.N_LEGS, CLEARANCE_CAP)
+        fmap = ctl.forbidden_map
+        if ctl.plan is None or fmap is None:
+            return out
+        for i, x in enumerate(np.asarray(ctl.plan.footholds, dtype=np.float64)):
+            track = fmap.tracks[C.LEG_TRACK[i]]
+            out[i], out[C.N_LEGS + i] = intervals.gaps(track, float(x), CLEARANCE_CAP)
+        return out
 
 
 class FrogCrossFootholdEnv(_ScriptedEnv):
@@ -177,7 +201,7 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
     residual.
 
     ## Observation Space
-    The 91 entries of ``FrogCross-v0`` followed by 12 (``observation_structure``):
+    The 91 entries of ``FrogCross-v0`` followed by 20 (``observation_structure``):
 
     | Index   | Observation                                       | Unit |
     |---------|---------------------------------------------------|------|
@@ -185,6 +209,9 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
     | 95      | proposed hip displacement H                       | m    |
     | 96-98   | proposed gait one-hot (trot, walk, stop)          |      |
     | 99-102  | feet x relative to the trunk centre               | m    |
+    | 103-106 | free distance from each proposed foothold to the  | m    |
+    |         | nearest perceived zone ahead on its track (<= 0.5)|      |
+    | 107-110 | the same behind (0 and 0: foothold inside a zone) | m    |
 
     ## Rewards
     The sum of ``FrogCross-v0``'s per-control-step rewards over the period, term by term:
@@ -208,8 +235,9 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
 
     ## Version History
     - v0: initial release (unreleased, changes before the first release: the baseline
-      controller and ``reward_slip`` were added, and the period's rate terms became the sum
-      of its control steps'; results are comparable only at one commit).
+      controller and ``reward_slip`` were added, the period's rate terms became the sum
+      of its control steps', and on 2026-12-17 ``proposal_clearance`` joined the
+      observation; results are comparable only at one commit).
     """
 
     rate_terms_per_control_step = True
@@ -239,7 +267,7 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
     def _get_obs(self) -> NDArray[np.float32]:
         base = super()._get_obs()
         if self.controller is None:
-            return np.concatenate([base, np.zeros(12, np.float32)])
+            return np.concatenate([base, np.zeros(sum(PROPOSAL_PARTS.values()), np.float32)])
         return np.concatenate([base, self._controller_features().astype(np.float32)])
 
     def step(
@@ -278,9 +306,9 @@ class FrogCrossAmplitudeEnv(_ScriptedEnv):
     ``info["amplitude_floored"]``). Clipping and errors as ``FrogCross-v0``.
 
     ## Observation Space
-    The 103 entries of ``FrogCrossFoothold-v0`` (the latest proposal stays in the
+    The 111 entries of ``FrogCrossFoothold-v0`` (the latest proposal stays in the
     observation through the period) followed by the current amplitudes (theta+ x4,
-    theta- x4, rad) and the CPG state (x_i, y_i for LF, RF, LH, RH): 119 entries.
+    theta- x4, rad) and the CPG state (x_i, y_i for LF, RF, LH, RH): 127 entries.
 
     ## Rewards, Episode End, Arguments
     As ``FrogCrossFoothold-v0`` (per control step; TimeLimit 3000 steps), with
@@ -288,7 +316,8 @@ class FrogCrossAmplitudeEnv(_ScriptedEnv):
 
     ## Version History
     - v0: initial release (unreleased, changes before the first release: the baseline
-      controller and ``reward_slip`` were added; results are comparable only at one commit).
+      controller and ``reward_slip`` were added, and on 2026-12-17 ``proposal_clearance``
+      joined the observation; results are comparable only at one commit).
     """
 
     def __init__(self, amplitude_residual_scale: float = 0.05, **kwargs: Any):
@@ -306,7 +335,8 @@ class FrogCrossAmplitudeEnv(_ScriptedEnv):
         base = super()._get_obs()
         ctl = self.controller
         if ctl is None:
-            return np.concatenate([base, np.zeros(28, np.float32)])
+            n = sum(PROPOSAL_PARTS.values()) + sum(AMPLITUDE_PARTS.values())
+            return np.concatenate([base, np.zeros(n, np.float32)])
         extra = np.concatenate(
             [
                 self._controller_features(),
