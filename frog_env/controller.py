@@ -129,6 +129,15 @@ class ControllerConfig:
     ground keeps its world x (and seeks the ground) instead of its leg angle, with which it
     moved forward with the trunk and came down ahead of its foothold, often in the zone
     behind whose edge it was planned."""
+    hold_landing_trot: bool = True
+    """Extension: in a trot period, a foot whose swing ends before it touches the ground
+    takes the anchored velocity stance for the rest of that stance, so ``hold_landing``
+    keeps it at its world x until it lands. With the paper's planned stance it keeps its
+    leg angle and moves on with the trunk: in dense train layout 2 LH came down 14 cm past
+    its foothold, in the zone before which it was planned. Paired on 25 layouts of each of
+    sparse, dense, ditch and noisy: train split 62 -> 73 successes (19 gained, 8 lost),
+    validation layouts 25-49 63 -> 69 (19 / 13); episodes ending in a violation 25 -> 16
+    and 21 -> 15. False: the planned stance from touchdown time on."""
     anchor_lead: float = 0.03
     """Largest distance (m) the anchored sweep's trunk reference may run ahead of the
     measured trunk: the push the stance legs give it."""
@@ -879,7 +888,12 @@ class ScriptedController:
         heading correction, so all stance legs sweep at the commanded trunk speed.
         """
         tm = self.amps.theta_minus.copy()
-        self.vel_stance[i] = self._velocity_stance()
+        airborne = (
+            self.cfg.hold_landing_trot
+            and self.cfg.stance_anchor
+            and bool(robot.foot_forces(data, self.ids)[i] <= CONTACT_FORCE)
+        )
+        self.vel_stance[i] = self._velocity_stance() or airborne
         if not self.vel_stance[i]:
             tm[i] = self.planned.theta_minus[i]
         else:

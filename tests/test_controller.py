@@ -346,3 +346,28 @@ def test_a_foot_past_a_mark_stays_planted_in_a_stop() -> None:
     info = run_to_end(env)
     assert C.LEG_INDEX["RF"] in planted
     assert info["stopped"] and not info["fell"] and env.unwrapped.violations == 0
+
+
+@pytest.mark.parametrize("hold", [True, False])
+def test_a_trot_foot_whose_swing_ends_in_the_air_lands_where_the_swing_ended(hold: bool) -> None:
+    """``hold_landing_trot``, dense train layout 2: the trot period before a walk plans LH at
+    1.527 m, 13.5 cm before a zone. LH's swing ends 3-6 cm above the ground. Holding its
+    world x it lands within 2 cm of the plan; keeping its leg angle (the paper's planned
+    stance) it was carried on by the trunk and came down 14 cm ahead, in the zone."""
+    suite = get_suite("dense")
+    env = gym.make(
+        "frog_env/FrogCrossFoothold-v0",
+        **suite.env_kwargs,
+        controller=dataclasses.replace(ControllerConfig(), hold_landing_trot=hold),
+    )
+    env.reset(seed=suite.episode_seed(2, "train"), options={"layout": suite.layout(2, "train")})
+    ctl = env.unwrapped.controller
+    while env.unwrapped.data.time < 10.0:
+        env.step(np.zeros(4, np.float32))
+    lh = C.LEG_INDEX["LH"]
+    log = next(f for f in ctl.footholds if f.leg == lh and abs(f.planned_x - 1.527) < 0.005)
+    if hold:
+        assert abs(log.actual_x - log.planned_x) < 0.02
+    else:
+        assert log.actual_x - log.planned_x > 0.10
+    env.close()
