@@ -130,14 +130,21 @@ class ControllerConfig:
     moved forward with the trunk and came down ahead of its foothold, often in the zone
     behind whose edge it was planned."""
     hold_landing_trot: bool = True
-    """Extension: in a trot period, a foot whose swing ends before it touches the ground
-    takes the anchored velocity stance for the rest of that stance, so ``hold_landing``
-    keeps it at its world x until it lands. With the paper's planned stance it keeps its
-    leg angle and moves on with the trunk: in dense train layout 2 LH came down 14 cm past
-    its foothold, in the zone before which it was planned. Paired on 25 layouts of each of
-    sparse, dense, ditch and noisy: train split 62 -> 73 successes (19 gained, 8 lost),
-    validation layouts 25-49 63 -> 69 (19 / 13); episodes ending in a violation 25 -> 16
-    and 21 -> 15. False: the planned stance from touchdown time on."""
+    """Extension: in a trot period, a foot whose swing ends before it touches the ground,
+    with a forbidden interval (inflated by the planner's margin) within
+    ``hold_landing_reach`` ahead of it, takes the anchored velocity stance for the rest of
+    that stance, so ``hold_landing`` keeps it at its world x until it lands. With the
+    paper's planned stance it keeps its leg angle and moves on with the trunk: in dense
+    train layout 2 LH came down 14 cm past its foothold, in the zone before which it was
+    planned. Paired on 25 layouts of each of sparse, dense, ditch and noisy: train split 62
+    -> 70 successes (17 gained, 9 lost), validation layouts 25-49 63 -> 68 (10 / 5);
+    episodes ending in a violation 25 -> 13 and 21 -> 19. False: the planned stance from
+    touchdown on."""
+    hold_landing_reach: float = 0.2
+    """How far ahead of the foot (m) a zone makes ``hold_landing_trot`` act. Everywhere
+    (unbounded) it changed the flat-ground trot, where feet often end their swing just
+    above the ground: foothold error 0.9 -> 2.8 cm, yaw 0.1 -> 4 deg, drift 0.6 -> 14 cm on
+    the 50 flat test layouts."""
     anchor_lead: float = 0.03
     """Largest distance (m) the anchored sweep's trunk reference may run ahead of the
     measured trunk: the push the stance legs give it."""
@@ -198,6 +205,7 @@ class ControllerConfig:
             "zone_clamp",
             "anchor_lag",
             "stop_anchor_lag",
+            "hold_landing_reach",
         ):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
@@ -892,6 +900,7 @@ class ScriptedController:
             self.cfg.hold_landing_trot
             and self.cfg.stance_anchor
             and bool(robot.foot_forces(data, self.ids)[i] <= CONTACT_FORCE)
+            and self._zone_within(i, data, self.cfg.hold_landing_reach)
         )
         self.vel_stance[i] = self._velocity_stance() or airborne
         if not self.vel_stance[i]:
@@ -1070,6 +1079,15 @@ class ScriptedController:
         if track is None or target >= foot:
             return False
         return bool(np.any((track[:, 0] < foot) & (track[:, 1] > target)))
+
+    def _zone_within(self, leg: int, data: mujoco.MjData, reach: float) -> bool:
+        """Whether an inflated forbidden interval of ``leg``'s track meets the stretch from
+        its foot to ``reach`` (m) ahead of it."""
+        track = self._inflated_track(leg)
+        if track is None:
+            return False
+        x = float(robot.foot_positions(data, self.ids)[leg, 0])
+        return bool(np.any((track[:, 0] < x + reach) & (track[:, 1] > x)))
 
     def _inflated_track(self, leg: int) -> FloatArray | None:
         """``leg``'s track of the current map, inflated by the planner's margin; None before

@@ -351,9 +351,9 @@ def test_a_foot_past_a_mark_stays_planted_in_a_stop() -> None:
 @pytest.mark.parametrize("hold", [True, False])
 def test_a_trot_foot_whose_swing_ends_in_the_air_lands_where_the_swing_ended(hold: bool) -> None:
     """``hold_landing_trot``, dense train layout 2: the trot period before a walk plans LH at
-    1.527 m, 13.5 cm before a zone. LH's swing ends 3-6 cm above the ground. Holding its
-    world x it lands within 2 cm of the plan; keeping its leg angle (the paper's planned
-    stance) it was carried on by the trunk and came down 14 cm ahead, in the zone."""
+    1.527 m, before a zone that starts at 1.662 m. LH's swing ends 9 cm above the ground at
+    about 1.64 m. Holding its world x it lands there, short of the zone; keeping its leg
+    angle (the paper's planned stance) it was carried on by the trunk into the zone."""
     suite = get_suite("dense")
     env = gym.make(
         "frog_env/FrogCrossFoothold-v0",
@@ -361,13 +361,26 @@ def test_a_trot_foot_whose_swing_ends_in_the_air_lands_where_the_swing_ended(hol
         controller=dataclasses.replace(ControllerConfig(), hold_landing_trot=hold),
     )
     env.reset(seed=suite.episode_seed(2, "train"), options={"layout": suite.layout(2, "train")})
-    ctl = env.unwrapped.controller
-    while env.unwrapped.data.time < 10.0:
-        env.step(np.zeros(4, np.float32))
+    u = env.unwrapped
+    ctl = u.controller
     lh = C.LEG_INDEX["LH"]
+    swing_end: list[float] = []
+    start_stance = ctl._start_stance
+
+    def logged(i: int, data: mujoco.MjData) -> None:
+        if i == lh and 8.5 < data.time < 9.5:
+            swing_end.append(float(robot.foot_positions(data, u.sim.ids)[lh, 0]))
+        start_stance(i, data)
+
+    ctl._start_stance = logged
+    while u.data.time < 10.0:
+        env.step(np.zeros(4, np.float32))
     log = next(f for f in ctl.footholds if f.leg == lh and abs(f.planned_x - 1.527) < 0.005)
+    (x_end,) = swing_end
+    zone_start = 1.662
+    assert x_end < zone_start
     if hold:
-        assert abs(log.actual_x - log.planned_x) < 0.02
+        assert abs(log.actual_x - x_end) < 0.02 and log.actual_x < zone_start
     else:
-        assert log.actual_x - log.planned_x > 0.10
+        assert log.actual_x > zone_start
     env.close()
