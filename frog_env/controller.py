@@ -893,11 +893,15 @@ class ScriptedController:
         "planned" stance mode: the period's planned eq. 6 value (from the planned previous
         amplitudes). "velocity" (default): eq. 6 solved with the landing this swing commanded
         (``L sin(k-1_theta+) - k-1_u``) and a stance hip travel ``v_cmd * T_stance`` plus the
-        heading correction, so all stance legs sweep at the commanded trunk speed.
+        heading correction, so all stance legs sweep at the commanded trunk speed. A trot
+        leg whose foot is still in the air near a zone takes "velocity" too
+        (``hold_landing_trot``).
         """
         tm = self.amps.theta_minus.copy()
+        # hold_landing_trot reads the map: not in "blind" mode, which walks without it.
         airborne = (
             self.cfg.hold_landing_trot
+            and self.cfg.mode == "planner"
             and self.cfg.stance_anchor
             and bool(robot.foot_forces(data, self.ids)[i] <= CONTACT_FORCE)
             and self._zone_within(i, data, self.cfg.hold_landing_reach)

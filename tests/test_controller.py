@@ -121,6 +121,24 @@ def test_blind_mode_never_walks() -> None:
         gym.make("frog_env/FrogCrossFoothold-v0", planner_mode="nope")
 
 
+def test_blind_mode_does_not_read_the_map() -> None:
+    """The blind entry's trajectory is the same with and without zones on its tracks (no
+    map-reading extension, e.g. ``hold_landing_trot``, acts in it)."""
+    zones = Layout(3.0, "mark", (Obstacle(0.9, 1.1, -0.8, 0.8), Obstacle(1.5, 1.7, -0.8, 0.8)))
+    runs = [
+        run(
+            "frog_env/FrogCrossFoothold-v0",
+            layout,
+            8,
+            planner_mode="blind",
+            terminate_on_violation=False,
+        )[0]
+        for layout in (zones, Layout(3.0, "mark", ()))
+    ]
+    assert runs[0].violations > 0
+    assert np.array_equal(runs[0].data.qpos, runs[1].data.qpos)
+
+
 def test_controller_config_rejects_bad_values() -> None:
     with pytest.raises(ValueError, match="heading_gain"):
         ControllerConfig(heading_gain=float("nan"))
