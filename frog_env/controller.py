@@ -1079,19 +1079,21 @@ class ScriptedController:
     def _crosses_back(self, leg: int, target: float, foot: float) -> bool:
         """Whether moving ``leg``'s foot back from ``foot`` to ``target`` (world x, m) passes
         over an inflated forbidden interval of its track."""
-        track = self._inflated_track(leg)
-        if track is None or target >= foot:
-            return False
-        return bool(np.any((track[:, 0] < foot) & (track[:, 1] > target)))
+        return target < foot and self._zone_meets(leg, target, foot)
 
     def _zone_within(self, leg: int, data: mujoco.MjData, reach: float) -> bool:
         """Whether an inflated forbidden interval of ``leg``'s track meets the stretch from
         its foot to ``reach`` (m) ahead of it."""
+        x = float(robot.foot_positions(data, self.ids)[leg, 0])
+        return self._zone_meets(leg, x, x + reach)
+
+    def _zone_meets(self, leg: int, lo: float, hi: float) -> bool:
+        """Whether an inflated forbidden interval of ``leg``'s track overlaps the open
+        stretch (lo, hi) of world x (m); False before the first map."""
         track = self._inflated_track(leg)
         if track is None:
             return False
-        x = float(robot.foot_positions(data, self.ids)[leg, 0])
-        return bool(np.any((track[:, 0] < x + reach) & (track[:, 1] > x)))
+        return bool(np.any((track[:, 0] < hi) & (track[:, 1] > lo)))
 
     def _inflated_track(self, leg: int) -> FloatArray | None:
         """``leg``'s track of the current map, inflated by the planner's margin; None before
