@@ -106,15 +106,12 @@ def gaps(intervals: ArrayLike, x: float, cap: float) -> tuple[float, float]:
     normalised; an edge counts as free, as in :func:`covering`."""
     if not (np.isfinite(cap) and cap >= 0):
         raise ValueError(f"cap must be finite and >= 0, got {cap!r}")
-    arr = np.asarray(intervals, dtype=np.float64)
+    arr = np.asarray(intervals, dtype=np.float64).reshape(-1, 2)
     if covering(arr, x) >= 0:
         return 0.0, 0.0
-    ahead = arr[arr[:, 0] >= x, 0] - x if len(arr) else arr
-    behind = x - arr[arr[:, 1] <= x, 1] if len(arr) else arr
-    return (
-        float(min(cap, np.min(ahead))) if len(ahead) else float(cap),
-        float(min(cap, np.min(behind))) if len(behind) else float(cap),
-    )
+    ahead = np.min(arr[:, 0] - x, initial=cap, where=arr[:, 0] >= x)
+    behind = np.min(x - arr[:, 1], initial=cap, where=arr[:, 1] <= x)
+    return float(ahead), float(behind)
 
 
 def longest(intervals: ArrayLike) -> float:

@@ -71,6 +71,9 @@ class _ScriptedEnv(FrogBaseEnv):
         self.controller_config = replace(cfg, mode=planner_mode)
         self.update_perception_each_step = False
         self.controller: ScriptedController | None = None
+        self._clearance_memo: tuple[Any, Any, NDArray[np.float64]] | None = None
+        """(plan, map, clearances) of the last :meth:`_clearances`: they change once a
+        period, while the amplitude id builds its observation every control step."""
         self._still = 0.0
         self.stopped = False
 
@@ -87,6 +90,7 @@ class _ScriptedEnv(FrogBaseEnv):
             self.model, self.sim.ids, self.dt, self.controller_config
         )
         self.controller.reset(self.data)
+        self._clearance_memo = None
         self.trajectory = []
         self._still = 0.0
         self.stopped = False
@@ -172,13 +176,16 @@ class _ScriptedEnv(FrogBaseEnv):
         one, at the resolution the residual acts on."""
         ctl = self.controller
         assert ctl is not None
+        plan, fmap = ctl.plan, ctl.forbidden_map
+        memo = self._clearance_memo
+        if memo is not None and memo[0] is plan and memo[1] is fmap:
+            return memo[2]
         out = np.full(2 * C.N_LEGS, CLEARANCE_CAP)
-        fmap = ctl.forbidden_map
-        if ctl.plan is None or fmap is None:
-            return out
-        for i, x in enumerate(np.asarray(ctl.plan.footholds, dtype=np.float64)):
-            track = fmap.tracks[C.LEG_TRACK[i]]
-            out[i], out[C.N_LEGS + i] = intervals.gaps(track, float(x), CLEARANCE_CAP)
+        if plan is not None and fmap is not None:
+            for i, x in enumerate(np.asarray(plan.footholds, dtype=np.float64)):
+                track = fmap.tracks[C.LEG_TRACK[i]]
+                out[i], out[C.N_LEGS + i] = intervals.gaps(track, float(x), CLEARANCE_CAP)
+        self._clearance_memo = (plan, fmap, out)
         return out
 
 
