@@ -296,9 +296,9 @@ class ScriptedController:
         """Legs put back before lift-off in this control step."""
         self._liftoff_x = np.asarray(C.HIP_X, dtype=np.float64).copy()
         self._fmap: ForbiddenMap | None = None
-        self._zones_of: ForbiddenMap | None = None
-        self._zones: tuple[FloatArray, ...] = ()
-        """``_fmap``'s tracks inflated by ``zone_clamp`` (``_zone_tracks``)."""
+        self._inflated_of: ForbiddenMap | None = None
+        self._inflated: dict[float, tuple[FloatArray, ...]] = {}
+        """``_inflated_of``'s tracks inflated by each margin asked for (``_inflated_tracks``)."""
         self.swung = np.zeros(C.N_LEGS, dtype=bool)
         """Legs that have lifted off in the current walk period (sequencer)."""
         self.period_order: tuple[int, ...] = sequencer.walk_order(gait_offsets(self.cfg.walk_gait))
@@ -995,7 +995,7 @@ class ScriptedController:
         clearance = self.cfg.zone_clamp
         if clearance <= 0.0 or self._fmap is None:
             return offset
-        zones = self._zone_tracks(self._fmap)
+        zones = self._inflated_tracks(clearance)
         out = offset.copy()
         for i in np.nonzero(held)[0]:
             track = zones[C.LEG_TRACK[i]]
@@ -1009,13 +1009,16 @@ class ScriptedController:
                 out[i] = hi - self._hips[i]
         return out
 
-    def _zone_tracks(self, fmap: ForbiddenMap) -> tuple[FloatArray, ...]:
-        """``fmap``'s tracks inflated by ``zone_clamp``; recomputed only when the map object
-        changes (a new one per period), not every control step."""
-        if self._zones_of is not fmap:
-            self._zones = tuple(intervals.inflate(t, self.cfg.zone_clamp) for t in fmap.tracks)
-            self._zones_of = fmap
-        return self._zones
+    def _inflated_tracks(self, margin: float) -> tuple[FloatArray, ...]:
+        """The current map's tracks inflated by ``margin`` (m); recomputed only when the map
+        object changes (a new one per period), not every control step. Needs a map."""
+        assert self._fmap is not None
+        if self._inflated_of is not self._fmap:
+            self._inflated = {}
+            self._inflated_of = self._fmap
+        if margin not in self._inflated:
+            self._inflated[margin] = tuple(intervals.inflate(t, margin) for t in self._fmap.tracks)
+        return self._inflated[margin]
 
     def _seek_ground(self, data: mujoco.MjData) -> None:
         """Extension: a foot that should carry load (anchored velocity stance) but hangs in
@@ -1100,7 +1103,7 @@ class ScriptedController:
         the first map."""
         if self._fmap is None:
             return None
-        return intervals.inflate(self._fmap.tracks[C.LEG_TRACK[leg]], self.cfg.planner.margin)
+        return self._inflated_tracks(self.cfg.planner.margin)[C.LEG_TRACK[leg]]
 
     def _near_edge(self, leg: int, x: float) -> float | None:
         """Near (rear) edge (m) of the inflated forbidden interval of ``leg``'s track that
