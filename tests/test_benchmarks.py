@@ -118,3 +118,38 @@ def test_scripted_rate_reports_simulated_over_cpu_time(monkeypatch, tmp_path, ca
     assert flat["realtime_factor_wall"] == pytest.approx(4.0 / flat["wall_s"])
     assert flat["wall_s"] >= 0.02 and set(res["source"]) == {"commit", "modified"}
     assert "x" in capsys.readouterr().out
+
+
+def test_paired_counts_gains_losses_and_outcomes_on_shared_episodes(tmp_path, capsys) -> None:
+    import json
+
+    from benchmarks import paired
+
+    def res(outcomes: list[str], first: int = 0) -> dict:
+        eps = [
+            {
+                "suite": "s",
+                "split": "test",
+                "index": first + k,
+                "outcome": o,
+                "success": o in ("goal", "stopped"),
+            }
+            for k, o in enumerate(outcomes)
+        ]
+        return {"episodes": eps, "summary": {}, "config": {}}
+
+    a = res(["goal", "fell", "violation", "goal", "goal"])
+    b = res(["fell", "goal", "stopped", "goal"])  # index 4 missing: not paired
+    rows = paired.paired(a, b)
+    assert rows["s"] == rows["total"]
+    s = rows["s"]
+    counts = (s["episodes"], s["success_a"], s["success_b"], s["gained"], s["lost"])
+    assert counts == (4, 2, 3, 2, 1)
+    assert (s["fell_a"], s["fell_b"], s["violation_a"], s["stopped_b"]) == (1, 1, 1, 1)
+    with pytest.raises(ValueError, match="share no episode"):
+        paired.paired(a, res(["goal"], first=10))
+    pa, pb = tmp_path / "a.json", tmp_path / "b.json"
+    pa.write_text(json.dumps(a))
+    pb.write_text(json.dumps(b))
+    paired.main([str(pa), str(pb)])
+    assert "s               4    2>3      2   1" in capsys.readouterr().out
