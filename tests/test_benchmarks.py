@@ -153,3 +153,57 @@ def test_paired_counts_gains_losses_and_outcomes_on_shared_episodes(tmp_path, ca
     pb.write_text(json.dumps(b))
     paired.main([str(pa), str(pb)])
     assert "s               4    2>3      2   1" in capsys.readouterr().out
+
+
+def test_action_stats_are_magnitudes_over_steps_and_components() -> None:
+    from benchmarks.actions import action_stats
+
+    acts = [np.array([0.0, -0.2], np.float32), np.array([0.05, 0.0], np.float32)]
+    out = action_stats(acts, scale=0.10, threshold=0.1)
+    assert out["steps"] == 2 and out["max_abs"] == pytest.approx(0.2)
+    assert out["mean_abs"] == pytest.approx(0.0625)
+    assert out["share_above"] == 0.5  # the first step only
+    assert out["max_abs_physical"] == pytest.approx(0.02)
+    assert "mean_abs_physical" not in action_stats(acts)
+    with pytest.raises(ValueError, match="no actions"):
+        action_stats([])
+
+
+def test_recording_policy_keeps_a_copy_of_each_action() -> None:
+    from baselines.policies import RandomResidualPolicy
+    from benchmarks.actions import RecordingPolicy
+
+    rec = RecordingPolicy(RandomResidualPolicy())
+    rec.reset(3)
+    a = rec.act(np.zeros(3, np.float32))
+    a[:] = 9.0  # the caller's array, not the record
+    assert len(rec.actions) == 1 and np.all(np.abs(rec.actions[0]) <= 1.0)
+    assert (rec.name, rec.env_id) == ("random", RandomResidualPolicy.env_id)
+
+
+def test_actions_main_names_a_bad_policy_or_suite(capsys) -> None:
+    from benchmarks.actions import main
+
+    assert main(["nonsense"]) == 2
+    assert "'nonsense'" in capsys.readouterr().err
+    assert main(["scripted", "--suite", "nope"]) == 2
+    assert "'nope'" in capsys.readouterr().err
+
+
+def test_actions_main_prints_and_writes_every_policy(monkeypatch, tmp_path, capsys) -> None:
+    import json
+
+    from benchmarks import actions
+
+    def fake_measure(spec, suites, episodes, seed, split, threshold):
+        assert (tuple(suites), episodes, seed, split) == (("dense",), 6, 25, "validation")
+        stats = actions.action_stats([np.full(4, 0.03, np.float32)], 0.10, threshold)
+        return {"spec": spec, "env_id": "x", "unit": "m", "scale": 0.10, "episodes": 6,
+                "successes": 4, **stats}  # fmt: skip
+
+    monkeypatch.setattr(actions, "measure", fake_measure)
+    out = tmp_path / "a.json"
+    assert actions.main(["scripted", "random", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "0.0030 / 0.0030 / 0.0030 m" in text and "4/6" in text
+    assert [p["spec"] for p in json.loads(out.read_text())["policies"]] == ["scripted", "random"]
