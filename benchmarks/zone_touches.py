@@ -17,10 +17,13 @@ touched zone's x-extent on the true layout:
 * ``other`` (e.g. a foot that slid sideways into a zone).
 
 Per touch it also prints the leg, the gait of the period, the touchdown's error against the
-plan and the planned clearance to the zone (m); a clearance below the planner's margin means
-the plan itself was off (map noise, or a foot track drifted onto a zone the plan did not
-see on it). The figures quoted in docs/paper-mapping.md
-("Known open problems") come from this script.
+plan, the planned clearance to the zone (m), and how the foot got there: ``landed`` (it came
+down from a swing, at least ``SWING_RISE`` above where it touched since its previous
+touchdown) or ``slid`` (it never rose that far: a barely loaded stance foot, pushed along
+the ground, lost and regained contact more than ``sim.RETOUCH_DISTANCE`` further on, inside
+the zone). A clearance below the planner's margin means the plan itself was off (map
+noise, or a foot track drifted onto a zone the plan did not see on it). The figures quoted
+in docs/paper-mapping.md ("Known open problems") come from this script.
 """
 
 from __future__ import annotations
@@ -32,6 +35,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from baselines.evaluate import load_results, make_env, run_episode
 from baselines.policies import Policy, load_policy
 from baselines.suites import get_suite
@@ -41,6 +46,9 @@ from frog_env.sim import Touchdown, points_in_rectangles
 from frog_env.terrain import Layout, Obstacle
 
 CLASSES = ("planned inside", "ahead at near edge", "short of far edge", "other")
+SWING_RISE = 0.02
+"""m a foot must have risen above its touchdown height, since the leg's previous touchdown,
+for the touch to count as a landing rather than a slide."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +67,16 @@ class ZoneTouch:
     clearance: float
     """Distance (m) from the planned foothold to the zone's nearer x edge; < 0 inside."""
     kind: str
+    rise: float
+    """Highest the foot rose (m) above this touchdown's height since its previous one."""
+    landed_x: float
+    """x (m) of the leg's last touchdown from a swing: this one if it ``landed``, where the
+    stance began if it ``slid`` (NaN if none yet)."""
+
+    @property
+    def how(self) -> str:
+        """``"landed"`` (from a swing) or ``"slid"`` (along the ground, see module doc)."""
+        return "landed" if self.rise >= SWING_RISE else "slid"
 
 
 def touched_zone(layout: Layout, x: float, y: float) -> Obstacle | None:
@@ -86,12 +104,24 @@ def first_touch(episode: dict[str, Any], policy: Policy) -> ZoneTouch | None:
     suite = get_suite(episode["suite"])
     env = make_env(policy, suite)
     base = env.unwrapped
-    touches: list[Touchdown] = []
+    touches: list[tuple[Touchdown, float, float]] = []
     step = base.sim.step_tuple
+    feet = base.sim.ids.foot_sites
+    peak = np.full(len(LEGS), -np.inf)  # highest foot z since each leg's last touchdown
+    landing = np.full(len(LEGS), np.nan)  # x of each leg's last touchdown from a swing
 
     def spy(ctrl: Any) -> Any:
         out = step(ctrl)
-        touches.extend(t for t in out[0] if t.in_zone)
+        z = base.data.site_xpos[feet, 2]
+        np.maximum(peak, z, out=peak)
+        for td in out[0]:
+            i = LEGS.index(td.leg)
+            rise = float(peak[i] - z[i])
+            if rise >= SWING_RISE:
+                landing[i] = td.x
+            if td.in_zone:
+                touches.append((td, rise, float(landing[i])))
+            peak[i] = z[i]
         return out
 
     base.sim.step_tuple = spy
@@ -101,7 +131,7 @@ def first_touch(episode: dict[str, Any], policy: Policy) -> ZoneTouch | None:
         env.close()
     if not touches:
         return None
-    td = touches[0]
+    td, rise, landed_x = touches[0]
     ctl = base.controller
     leg = LEGS.index(td.leg)
     logs = [f for f in ctl.footholds if f.leg == leg]
@@ -128,6 +158,8 @@ def first_touch(episode: dict[str, Any], policy: Policy) -> ZoneTouch | None:
         zone_x=(zone.x_min, zone.x_max),
         clearance=clearance,
         kind=kind,
+        rise=rise,
+        landed_x=landed_x,
     )
 
 
@@ -151,25 +183,34 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ]
     policy = load_policy(spec)
     touches = [t for t in (first_touch(e, policy) for e in episodes) if t is not None]
-    print(f"{'layout':14s} {'outcome':9s} leg  gait  planned  actual  error  clearance  class")
+    print(
+        f"{'layout':14s} {'outcome':9s} leg  gait  planned  actual  error  clearance  how    "
+        "landed  class"
+    )
     for t in touches:
         print(
             f"{t.layout:14s} {t.outcome:9s} {t.leg:4s} {t.gait:5s} {t.planned_x:7.3f} "
-            f"{t.actual_x:7.3f} {t.actual_x - t.planned_x:+6.3f} {t.clearance:+9.3f}  {t.kind}"
+            f"{t.actual_x:7.3f} {t.actual_x - t.planned_x:+6.3f} {t.clearance:+9.3f}  "
+            f"{t.how:6s} {t.landed_x - t.planned_x:+6.3f}  {t.kind}"
         )
     counts = collections.Counter((t.kind, "fore" if t.fore else "hind") for t in touches)
+    slid = collections.Counter(t.kind for t in touches if t.how == "slid")
     margin = PlannerConfig().margin
     close = collections.Counter(t.kind for t in touches if t.clearance < margin)
     print(f"\n{len(touches)} touches in {len(episodes)} episodes with a violation")
     print(f"  (close: planned less than the planner's margin, {margin} m, from the true zone)")
     for kind in CLASSES:
         fore, hind = counts[(kind, "fore")], counts[(kind, "hind")]
-        print(f"  {kind:20s} {fore + hind:3d}  (fore {fore}, hind {hind}; close {close[kind]})")
+        print(
+            f"  {kind:20s} {fore + hind:3d}  (fore {fore}, hind {hind}; close {close[kind]}; "
+            f"slid {slid[kind]})"
+        )
     out = {
         "results": str(args.results),
-        "touches": [asdict(t) for t in touches],
+        "touches": [{**asdict(t), "how": t.how} for t in touches],
         "counts": {f"{k} ({leg})": n for (k, leg), n in sorted(counts.items())},
         "close": dict(close),
+        "slid": dict(slid),
     }
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2) + "\n", "utf-8")

@@ -71,6 +71,16 @@ def test_zone_touch_classes_follow_the_planned_foothold() -> None:
     assert touched_zone(layout, 2.1, -0.3) is None
 
 
+def test_a_zone_touch_is_a_landing_only_if_the_foot_came_down_from_a_swing() -> None:
+    from benchmarks.zone_touches import SWING_RISE, ZoneTouch
+
+    def touch(rise: float) -> ZoneTouch:
+        return ZoneTouch("sparse-0", "violation", "RH", False, "walk", 36.58, 6.25, 6.346,
+                         (6.34, 6.6), 0.09, "ahead at near edge", rise, 6.266)  # fmt: skip
+
+    assert touch(SWING_RISE).how == "landed" and touch(0.004).how == "slid"
+
+
 def test_zone_touches_refuses_other_policies_and_skips_clean_episodes(tmp_path, capsys) -> None:
     import json
 
