@@ -91,6 +91,7 @@ def action_stats(
 
 
 def measure(
+    policy: Policy,
     spec: str,
     suites: Sequence[str],
     episodes: int,
@@ -98,9 +99,9 @@ def measure(
     split: str,
     threshold: float = 0.1,
 ) -> dict[str, Any]:
-    """Run ``spec`` on ``episodes`` layouts (``seed``, ``seed + 1``, ...) of each suite of
-    ``split`` in this process; its action statistics and successes."""
-    rec = RecordingPolicy(load_policy(spec))
+    """Run ``policy`` (loaded from ``spec``) on ``episodes`` layouts (``seed``, ``seed + 1``,
+    ...) of each suite of ``split`` in this process; its action statistics and successes."""
+    rec = RecordingPolicy(policy)
     scale, unit, successes, total = None, "", 0, 0
     for name in suites:
         suite = get_suite(name)
@@ -147,14 +148,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         for name in args.suite:
             get_suite(name)
-        for spec in args.specs:
-            load_policy(spec)
+        policies = [load_policy(spec) for spec in args.specs]
     except ValueError as err:  # PolicyLoadError is a ValueError
         print(f"error: {err}", file=sys.stderr)
         return 2
     rows = [
-        measure(s, args.suite, args.episodes, args.seed, args.split, args.threshold)
-        for s in args.specs
+        measure(p, s, args.suite, args.episodes, args.seed, args.split, args.threshold)
+        for p, s in zip(policies, args.specs, strict=True)
     ]
     print(f"{'policy':<40} {'steps':>6} {'mean|a|':>8} {'p95|a|':>8} {'max|a|':>8} "
           f"{'>thr':>5} {'physical mean / p95 / max':>28} {'success':>8}")  # fmt: skip

@@ -205,7 +205,8 @@ def test_actions_main_prints_and_writes_every_policy(monkeypatch, tmp_path, caps
 
     from benchmarks import actions
 
-    def fake_measure(spec, suites, episodes, seed, split, threshold):
+    def fake_measure(policy, spec, suites, episodes, seed, split, threshold):
+        assert policy.name == spec
         assert (tuple(suites), episodes, seed, split) == (("dense",), 6, 25, "validation")
         stats = actions.action_stats([np.full(4, 0.03, np.float32)], 0.10, threshold)
         return {"spec": spec, "env_id": "x", "unit": "m", "scale": 0.10, "episodes": 6,
