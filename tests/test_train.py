@@ -219,3 +219,14 @@ def test_rl_zoo_yaml_matches_train_defaults() -> None:
     assert {k: v for k, v in hp["env_kwargs"].items() if k != "terminate_on_violation"} == (
         args.extra_env_kwargs
     )
+
+
+def test_in_final_rollout_skips_only_the_last_rollout() -> None:
+    # old foothold default: 12 000 steps in rollouts of 256 end at 12 032 (47 rollouts)
+    assert not ppo.in_final_rollout(11_776, 12_000, 256)  # end of rollout 46
+    assert ppo.in_final_rollout(11_778, 12_000, 256)  # first step of rollout 47
+    assert ppo.in_final_rollout(12_000, 12_000, 256)  # the validation that came 32 steps early
+    assert not ppo.in_final_rollout(4_096, 8_192, 256) and ppo.in_final_rollout(8_192, 8_192, 256)
+    assert not ppo.in_final_rollout(0, 128, 64) and not ppo.in_final_rollout(64, 128, 64)
+    with pytest.raises(ValueError, match="got 0"):
+        ppo.in_final_rollout(10, 100, 0)

@@ -40,25 +40,34 @@ False) merged under ``--env-kwargs``, exactly as :mod:`baselines.evaluate` runs 
 ``info["is_success"]`` is set at episode end (outcome == the suite's success outcome) so the
 evaluation logs a success rate.
 
-Defaults per env id (:data:`ENV_DEFAULTS`; a flag given on the command line wins), and the
-wall time of a default run on this project's machine (2 CPU cores, ``--n-envs 2``),
-periodic evaluations included, in the leaderboard run at commit 75c5b7a:
+Defaults per env id (:data:`ENV_DEFAULTS`; a flag given on the command line wins). A
+rollout is ``n_steps`` x ``n_envs`` steps and PPO collects whole rollouts, so a run ends at
+the first multiple of it at or past ``timesteps``; a periodic evaluation that falls inside
+that last rollout is skipped (:func:`in_final_rollout`), because the evaluation at the end
+scores the final model a few steps later:
 
-===================== ========= ======= ===== ========= ======== ======= ====== ======= =========
-id                    timesteps n_steps batch eval_freq eval eps log std lr     target  wall time
-                                                                                 kl
-===================== ========= ======= ===== ========= ======== ======= ====== ======= =========
-FrogCrossFoothold-v0  12 000    128     64    4 000     24       -3.0    1e-4   0.02    674-730 s
-FrogCrossAmplitude-v0 150 000   1 024   256   25 000    4        -1.0    3e-4   none    332-370 s
-FrogCross-v0          300 000   1 024   256   50 000    4        -1.0    3e-4   none    281-348 s
-===================== ========= ======= ===== ========= ======== ======= ====== ======= =========
+===================== ========= ======= ===== ========= ======== ======= ====== =======
+id                    timesteps n_steps batch eval_freq eval eps log std lr     target
+                                                                                kl
+===================== ========= ======= ===== ========= ======== ======= ====== =======
+FrogCrossFoothold-v0  8 192     128     64    4 096     24       -3.0    1e-4   0.02
+FrogCrossAmplitude-v0 150 000   1 024   256   25 000    4        -1.0    3e-4   none
+FrogCross-v0          300 000   1 024   256   50 000    4        -1.0    3e-4   none
+===================== ========= ======= ===== ========= ======== ======= ====== =======
+
+The wall time of each default run (``wall_time_s`` in its ``config.json``) on this
+project's machine (2 CPU cores, ``--n-envs 2``) is in the README's leaderboard section.
+The foothold default was 12 000 steps until the ``f18b646`` board, where a run alone took
+1034 s, over the 15 minutes it must fit in: 650 s of rollouts (about 14 s per rollout of
+256 periods) and 385 s for five 24-episode validations, one of them 32 steps before the
+final one. 8 192 steps are 32 rollouts with validations at 0, 4 096 and the end.
 
 Env kwargs: ``FrogCrossFoothold-v0`` defaults to :data:`FOOTHOLD_ENV_KWARGS` (fall 300,
 violation 100), the other ids to :data:`TRAIN_ENV_KWARGS` (fall 300).
 
 FrogCrossFoothold-v0: one env step is a whole gait period (25-60 ms of CPU, ~20 steps/s
-with 2 envs and the PPO updates); 12k steps are about 300 episodes. What it learns, at
-commit 75c5b7a (leaderboard runs, seeds 0-2, ``learning_curve.csv``): nothing measurable.
+with 2 envs and the PPO updates); 8k steps are about 200 episodes. What the 12k-step runs
+learnt at commit 75c5b7a (leaderboard runs, seeds 0-2, ``learning_curve.csv``): nothing measurable.
 Validation success (24 episodes) at 0 / 4k / 8k / 12k steps: seed 0 0.50 / 0.42 / 0.33 /
 0.38, seed 1 0.38 / 0.42 / 0.33 / 0.29 (0.46 at the end, 12 032 steps), seed 2 0.54 /
 0.33 / 0.50 / 0.46; the best checkpoint (``best/``) of seeds 0 and 2 is the untrained
@@ -119,10 +128,10 @@ leaderboard counts as a failure, is worth clearly less than a clean one."""
 
 ENV_DEFAULTS: Final[dict[str, dict[str, Any]]] = {
     FOOTHOLD_ID: {
-        "timesteps": 12_000,
+        "timesteps": 8_192,
         "n_steps": 128,
         "batch_size": 64,
-        "eval_freq": 4_000,
+        "eval_freq": 4_096,
         "eval_episodes": 24,
         "log_std_init": -3.0,
         "learning_rate": 1e-4,
@@ -497,12 +506,32 @@ def run_config(args: Args, argv: list[str] | None) -> dict[str, Any]:
 # --------------------------------------------------------------------------- callbacks
 
 
+def in_final_rollout(num_timesteps: int, total_timesteps: int, rollout: int) -> bool:
+    """Whether step ``num_timesteps`` (counted over all envs) lies in the last rollout of a
+    ``total_timesteps`` run whose rollouts hold ``rollout`` steps each.
+
+    PPO collects whole rollouts until it has at least ``total_timesteps`` steps, so a run ends
+    at ``ceil(total / rollout) * rollout`` steps, after one more update. A periodic validation
+    due inside that last rollout would come just before the final one (12 000 and 12 032 in
+    the old 12k-step foothold default, 77 s of a 24-episode validation) and would score the
+    model before its last update; :func:`make_eval_callback` skips it.
+    """
+    if rollout < 1 or total_timesteps < 1:
+        raise ValueError(
+            f"rollout and total_timesteps must be >= 1, got {rollout}, {total_timesteps}"
+        )
+    last = -(-total_timesteps // rollout)  # ceil
+    return -(-num_timesteps // rollout) >= last
+
+
 def make_eval_callback(
     eval_env: Any, args: Args, log_path: Path, best_dir: Path, config: dict[str, Any]
 ) -> Any:
     """EvalCallback on fixed validation episodes, also evaluating at start and end, keeping
     the best checkpoint in ``best_dir`` (:func:`save_checkpoint`, :data:`BEST_DIR`)."""
     from stable_baselines3.common.callbacks import EvalCallback
+
+    total, rollout = int(args.timesteps), int(args.n_steps) * args.n_envs  # type: ignore[arg-type]
 
     class ValidationCallback(EvalCallback):
         """EvalCallback that replays the same validation episodes at every evaluation
@@ -513,9 +542,13 @@ def make_eval_callback(
 
         best_score: tuple[float, float] = (-np.inf, -np.inf)
         best_checkpoint: dict[str, Any] | None = None
+        _forced: bool = False  # evaluate_now(): due regardless of the final rollout
 
         def _on_step(self) -> bool:
-            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+            due = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+            if due and not self._forced and in_final_rollout(self.num_timesteps, total, rollout):
+                return True  # the evaluation at the end, after the last update, covers it
+            if due:
                 self.eval_env.seed(EVAL_SEED)
                 self._last_eval = self.num_timesteps
                 keep_going = super()._on_step()  # resets and refills _is_success_buffer
@@ -535,11 +568,11 @@ def make_eval_callback(
             return super()._on_step()
 
         def evaluate_now(self) -> None:
-            freq, self.eval_freq = self.eval_freq, 1
+            freq, self.eval_freq, self._forced = self.eval_freq, 1, True
             try:
                 self._on_step()
             finally:
-                self.eval_freq = freq
+                self.eval_freq, self._forced = freq, False
 
         def _on_training_start(self) -> None:
             super()._on_training_start()

@@ -13,7 +13,7 @@
 # reward of an 8 m crossing a violation costs 100 and a fall 300.
 frog_env/FrogCrossFoothold-v0:
   n_envs: 2
-  n_timesteps: !!float 12000
+  n_timesteps: !!float 8192
   policy: "MlpPolicy"
   normalize: true
   n_steps: 128
