@@ -366,17 +366,19 @@ def test_a_foot_past_a_mark_stays_planted_in_a_stop() -> None:
     assert info["stopped"] and not info["fell"] and env.unwrapped.violations == 0
 
 
-@pytest.mark.parametrize("hold", [True, False])
-def test_a_trot_foot_whose_swing_ends_in_the_air_lands_where_the_swing_ended(hold: bool) -> None:
+def test_a_trot_foot_whose_swing_ends_in_the_air_lands_where_the_swing_ended() -> None:
     """``hold_landing_trot``, dense train layout 2: the trot period before a walk plans LH at
-    1.527 m, before a zone that starts at 1.662 m. LH's swing ends 9 cm above the ground at
-    about 1.64 m. Holding its world x it lands there, short of the zone; keeping its leg
-    angle (the paper's planned stance) it was carried on by the trunk into the zone."""
+    1.527 m, before a zone that starts at 1.662 m. LH's swing ends above the ground short of
+    the zone. Holding its world x it lands there, short of the zone. With the foot contact
+    of before session 14 (MuJoCo's default damping ratio 1), keeping its leg angle (the
+    paper's planned stance, ``hold_landing_trot=False``) carried it on into the zone, which
+    this test also asserted; with the overdamped contact (``frog.xml``) it lands at 1.607 m
+    either way, so that counterfactual no longer holds on this layout and is not asserted."""
     suite = get_suite("dense")
     env = gym.make(
         "frog_env/FrogCrossFoothold-v0",
         **suite.env_kwargs,
-        controller=dataclasses.replace(ControllerConfig(), hold_landing_trot=hold),
+        controller=dataclasses.replace(ControllerConfig(), hold_landing_trot=True),
     )
     env.reset(seed=suite.episode_seed(2, "train"), options={"layout": suite.layout(2, "train")})
     u = env.unwrapped
@@ -397,8 +399,5 @@ def test_a_trot_foot_whose_swing_ends_in_the_air_lands_where_the_swing_ended(hol
     (x_end,) = swing_end
     zone_start = 1.662
     assert x_end < zone_start
-    if hold:
-        assert abs(log.actual_x - x_end) < 0.02 and log.actual_x < zone_start
-    else:
-        assert log.actual_x > zone_start
+    assert abs(log.actual_x - x_end) < 0.02 and log.actual_x < zone_start
     env.close()

@@ -31,9 +31,16 @@
       <default class="shank">
         <geom type="capsule" fromto="0 0 0 0 0 -0.345" size="0.028" mass="0.9" rgba="0.55 0.55 0.6 1"/>
       </default>
+      <!-- solref "0.02 2": the foot contact is overdamped (damping ratio 2, MuJoCo's default is
+           1), as a rubber foot pad is, instead of springing back. With the default the four
+           stiff legs chattered on the ground (a foot's load jumping 0-500 N from one control
+           step to the next) and each unloaded instant let a stance foot hop towards its
+           command: most zone touches were such slides. The foot's priority makes its solref
+           the contact's. Measured in docs/paper-mapping.md (session 14). -->
       <default class="foot">
         <geom type="sphere" pos="0 0 -0.375" size="0.03" mass="0.05" contype="1" conaffinity="1"
-              condim="3" friction="1.0 0.02 0.001" priority="1" rgba="0.1 0.1 0.1 1"/>
+              condim="3" solref="0.02 2" friction="1.0 0.02 0.001" priority="1"
+              rgba="0.1 0.1 0.1 1"/>
       </default>
       <default class="foot_site">
         <site type="sphere" pos="0 0 -0.375" size="0.034" rgba="0 0 0 0"/>
