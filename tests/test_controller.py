@@ -373,7 +373,8 @@ def test_a_trot_foot_whose_swing_ends_in_the_air_lands_where_the_swing_ended() -
     of before session 14 (MuJoCo's default damping ratio 1), keeping its leg angle (the
     paper's planned stance, ``hold_landing_trot=False``) carried it on into the zone, which
     this test also asserted; with the overdamped contact (``frog.xml``) it lands at 1.607 m
-    either way, so that counterfactual no longer holds on this layout and is not asserted."""
+    without it too, short of the zone, so that counterfactual no longer holds on this layout
+    and is not asserted."""
     suite = get_suite("dense")
     env = gym.make(
         "frog_env/FrogCrossFoothold-v0",
