@@ -374,7 +374,9 @@ def test_a_trot_foot_whose_swing_ends_in_the_air_lands_where_the_swing_ended() -
     paper's planned stance, ``hold_landing_trot=False``) carried it on into the zone, which
     this test also asserted; with the overdamped contact (``frog.xml``) it lands at 1.607 m
     without it too, short of the zone, so that counterfactual no longer holds on this layout
-    and is not asserted."""
+    and is not asserted. With the foot friction 1.5 of session 15 (a softer contact under
+    the pyramidal cone) it lands 2.5 cm past where the swing ended, still 10 cm short of
+    the zone."""
     suite = get_suite("dense")
     env = gym.make(
         "frog_env/FrogCrossFoothold-v0",
@@ -400,5 +402,5 @@ def test_a_trot_foot_whose_swing_ends_in_the_air_lands_where_the_swing_ended() -
     (x_end,) = swing_end
     zone_start = 1.662
     assert x_end < zone_start
-    assert abs(log.actual_x - x_end) < 0.02 and log.actual_x < zone_start
+    assert abs(log.actual_x - x_end) < 0.03 and log.actual_x < zone_start - 0.05
     env.close()

@@ -176,7 +176,9 @@ def test_the_same_foot_on_a_mark_stays_on_the_ground() -> None:
     for _ in range(40):
         sim.step(np.asarray(C.NOMINAL_QPOS_JOINTS))
     feet = sim.data.site_xpos[sim.ids.foot_sites]
-    assert (feet[:, 2] > C.FOOT_RADIUS - 0.005).all()
+    # The soft foot pad (frog.xml) sinks about 1 cm under the standing robot; a foot over a
+    # hole of the ditch test above ends more than 5 cm below the surface.
+    assert (feet[:, 2] > C.FOOT_RADIUS - 0.015).all()
 
 
 def test_a_robot_on_solid_ditch_ground_stands() -> None:

@@ -36,10 +36,14 @@
            stiff legs chattered on the ground (a foot's load jumping 0-500 N from one control
            step to the next) and each unloaded instant let a stance foot hop towards its
            command: most zone touches were such slides. The foot's priority makes its solref
-           the contact's. Measured in docs/paper-mapping.md (session 14). -->
+           the contact's. Measured in docs/paper-mapping.md (session 14).
+           friction 1.5 (high-grip rubber; was 1.0, session 15) made fewer slides and falls.
+           Under MuJoCo's default pyramidal friction cone it also softens the normal contact
+           (standing sinkage 0.3 -> 1.0 cm); harder friction without that (elliptic cone,
+           impratio 100) did not help, so the softer pad is likely part of the gain. -->
       <default class="foot">
         <geom type="sphere" pos="0 0 -0.375" size="0.03" mass="0.05" contype="1" conaffinity="1"
-              condim="3" solref="0.02 2" friction="1.0 0.02 0.001" priority="1"
+              condim="3" solref="0.02 2" friction="1.5 0.02 0.001" priority="1"
               rgba="0.1 0.1 0.1 1"/>
       </default>
       <default class="foot_site">
