@@ -35,7 +35,14 @@ from frog_env.control import ControlConfig, InverseDynamics, actuator_command
 from frog_env.cpg import CPG, CPGConfig, gait_offsets, normalised
 from frog_env.joint_targets import JointTargetConfig, joint_targets, joints_from_leg, leg_angles
 from frog_env.perception import ForbiddenMap
-from frog_env.planner import Plan, PlannerConfig, blind_plan, plan_period, steps_free
+from frog_env.planner import (
+    Plan,
+    PlannerConfig,
+    blind_plan,
+    plan_period,
+    planning_intervals,
+    steps_free,
+)
 from frog_env.sequencer import SequencerConfig
 
 FloatArray = NDArray[np.float64]
@@ -299,6 +306,8 @@ class ScriptedController:
         self._inflated_of: ForbiddenMap | None = None
         self._inflated: dict[float, tuple[FloatArray, ...]] = {}
         """``_inflated_of``'s tracks inflated by each margin asked for (``_inflated_tracks``)."""
+        self._planning: tuple[FloatArray, ...] | None = None
+        """``_inflated_of``'s tracks as the planner avoids them (``_inflated_track``)."""
         self.swung = np.zeros(C.N_LEGS, dtype=bool)
         """Legs that have lifted off in the current walk period (sequencer)."""
         self.period_order: tuple[int, ...] = sequencer.walk_order(gait_offsets(self.cfg.walk_gait))
@@ -1015,6 +1024,7 @@ class ScriptedController:
         assert self._fmap is not None
         if self._inflated_of is not self._fmap:
             self._inflated = {}
+            self._planning = None
             self._inflated_of = self._fmap
         if margin not in self._inflated:
             self._inflated[margin] = tuple(intervals.inflate(t, margin) for t in self._fmap.tracks)
@@ -1099,11 +1109,17 @@ class ScriptedController:
         return bool(np.any((track[:, 0] < hi) & (track[:, 1] > lo)))
 
     def _inflated_track(self, leg: int) -> FloatArray | None:
-        """``leg``'s track of the current map, inflated by the planner's margin; None before
-        the first map."""
+        """``leg``'s track of the current map as the planner avoids it
+        (``planner.planning_intervals``: inflated by its margin, squeezed where that alone
+        would stop it); None before the first map."""
         if self._fmap is None:
             return None
-        return self._inflated_tracks(self.cfg.planner.margin)[C.LEG_TRACK[leg]]
+        self._inflated_tracks(0.0)  # drops the cache of an older map
+        if self._planning is None:
+            self._planning = tuple(
+                planning_intervals(t, self.cfg.planner) for t in self._fmap.tracks
+            )
+        return self._planning[C.LEG_TRACK[leg]]
 
     def _near_edge(self, leg: int, x: float) -> float | None:
         """Near (rear) edge (m) of the inflated forbidden interval of ``leg``'s track that

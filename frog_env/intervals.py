@@ -57,6 +57,24 @@ def inflate(intervals: ArrayLike, margin: float) -> FloatArray:
     return merge(arr + np.array([-margin, margin]))
 
 
+def fit_length(intervals: ArrayLike, length: float, max_shrink: float) -> FloatArray:
+    """Shrink every interval at least ``length`` (m) long to ``length``, evenly at both ends,
+    where that takes at most ``max_shrink`` (m) per end; the others are returned unchanged.
+    The result is a normalised subset of the input."""
+    for name, value in (("length", length), ("max_shrink", max_shrink)):
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+    arr = merge(intervals)
+    if len(arr) == 0:
+        return arr
+    shrink = 0.5 * (arr[:, 1] - arr[:, 0] - length)
+    fits = (shrink >= 0.0) & (shrink <= max_shrink) & (length > 0.0)
+    out = arr.copy()
+    out[fits, 0] += shrink[fits]
+    out[fits, 1] -= shrink[fits]
+    return out
+
+
 def shift(intervals: ArrayLike, offset: float) -> FloatArray:
     """Translate a set by ``offset`` (m), e.g. from world x into a foot frame."""
     arr = as_intervals(intervals)

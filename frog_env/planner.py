@@ -13,8 +13,10 @@ Per-leg arrays are in ``LEGS`` order (``("LF", "RF", "LH", "RH")``); the legs ar
 the paper's order ``PAPER_SEQUENCE`` (``("RF", "LH", "RH", "LF")``), which fixes which leg a
 stop reason names when several legs are blocked.
 
-Forbidden intervals are inflated by ``PlannerConfig.margin`` before planning; an edge of an
-inflated interval is a valid foothold (``intervals.covering``).
+Forbidden intervals are inflated by ``PlannerConfig.margin`` before planning (and, as an
+extension, squeezed back towards ``squeeze_margin`` where the full margin alone would stop
+the robot: ``planning_intervals``); an edge of an inflated interval is a valid foothold
+(``intervals.covering``).
 """
 
 from __future__ import annotations
@@ -34,6 +36,9 @@ Gait = Literal["trot", "walk", "stop"]
 
 LEVEL_TOLERANCE = 1e-9
 """Lags N_i below this (m) count as 0, so rounding after a posture step still gives a trot."""
+SQUEEZE_SLACK = 0.005
+"""How far (m) below A_max a squeezed interval ends (``PlannerConfig.squeeze_margin``), so
+the stride from its near edge to its far edge is shorter than A_max."""
 
 
 @dataclass(frozen=True)
@@ -79,6 +84,17 @@ class PlannerConfig:
     lines 34-35. The lag comes from the feet themselves (a fore foot strided 0.45 m while a
     hind foot was held), not from the terrain, so there is nothing to stop for. False: the
     paper's stop."""
+    squeeze_margin: float | None = 0.02
+    """Extension: smallest margin (m) the planner may leave at the ends of a forbidden
+    interval that the full ``margin`` makes uncrossable. An inflated interval at least A_max
+    long is shrunk evenly at both ends to A_max - ``SQUEEZE_SLACK`` where that keeps at
+    least this margin (``planning_intervals``), so the robot strides it instead of
+    stopping. Every layout of the feasible suites is crossable with the full margin on the
+    nominal tracks, but a map seen through boundary noise, or a foot track drifted a few mm
+    onto a neighbouring obstacle, can make such a gap look just too long (all the stops of
+    the noisy and dense train layouts 0-49 were that). A strip longer than A_max - 2 x this
+    (0.41 m) is never squeezed, so every impassable strip (>= 0.5 m) still stops the robot.
+    None: the full margin always (the paper's stop)."""
     level_tolerance: float = 0.03
     """Lags N_i below this (m) count as 0 (feet level). Interpretation: realised footholds
     are never exactly level, and a posture-adjustment walk for a lag smaller than the
@@ -91,6 +107,13 @@ class PlannerConfig:
                 raise ValueError(f"{name} must be finite and > 0, got {value!r}")
         if not (math.isfinite(self.margin) and self.margin >= 0):
             raise ValueError(f"margin must be finite and >= 0, got {self.margin!r}")
+        if self.squeeze_margin is not None and not (
+            math.isfinite(self.squeeze_margin) and 0.0 <= self.squeeze_margin <= self.margin
+        ):
+            raise ValueError(
+                f"squeeze_margin must be None or in [0, margin = {self.margin!r}], got "
+                f"{self.squeeze_margin!r}"
+            )
         if not (math.isfinite(self.search_factor) and self.search_factor > 1):
             raise ValueError(
                 f"search_factor must be finite and > 1 (an unreachable step must exceed "
@@ -181,14 +204,28 @@ def lags(progress_prev: ArrayLike, tolerance: float = 0.0) -> FloatArray:
     return np.where(lag < max(tolerance, 0.0) + LEVEL_TOLERANCE, 0.0, lag)
 
 
+def planning_intervals(track: ArrayLike, cfg: PlannerConfig) -> FloatArray:
+    """One track's forbidden intervals as the planner avoids them (world x, m): inflated by
+    ``cfg.margin``, then, with ``squeeze_margin``, each one a stride cannot cross shrunk to
+    A_max - ``SQUEEZE_SLACK`` where that leaves ``squeeze_margin`` at both ends
+    (``intervals.fit_length``)."""
+    inflated = intervals.inflate(track, cfg.margin)
+    if cfg.squeeze_margin is None:
+        return inflated
+    return intervals.fit_length(
+        inflated, cfg.max_step - SQUEEZE_SLACK, cfg.margin - cfg.squeeze_margin
+    )
+
+
 def foot_frame_forbidden(
-    forbidden: tuple[ArrayLike, ArrayLike], origins: ArrayLike, margin: float
+    forbidden: tuple[ArrayLike, ArrayLike], origins: ArrayLike, cfg: PlannerConfig
 ) -> list[FloatArray]:
-    """k_B_i of each leg (Algorithm 1, line 11): its track's intervals, inflated by ``margin``
-    and shifted from world x into the leg's foot frame (m)."""
+    """k_B_i of each leg (Algorithm 1, line 11): its track's intervals as
+    :func:`planning_intervals` gives them, shifted from world x into the leg's foot frame
+    (m)."""
     if len(forbidden) != len(set(LEG_TRACK)):
         raise ValueError(f"forbidden must hold one interval set per track, got {len(forbidden)}")
-    inflated = [intervals.inflate(track, margin) for track in forbidden]
+    inflated = [planning_intervals(track, cfg) for track in forbidden]
     return [
         intervals.shift(inflated[LEG_TRACK[i]], -float(origin))
         for i, origin in enumerate(np.asarray(origins, dtype=np.float64))
@@ -353,7 +390,7 @@ def plan_period(
     cfg = PlannerConfig() if cfg is None else cfg
     progress = _as_legs(progress_prev, "progress_prev")
     origin = _as_legs(origins, "origins")
-    blocked = foot_frame_forbidden(forbidden, origin, cfg.margin)
+    blocked = foot_frame_forbidden(forbidden, origin, cfg)
     lag = lags(progress, cfg.level_tolerance)
     order = [LEG_INDEX[leg] for leg in PAPER_SEQUENCE]
     ideal = progress + cfg.step_length + lag  # line 14
@@ -473,7 +510,7 @@ def steps_free(
     """True if every foothold ``progress + steps`` is outside the inflated forbidden
     intervals of its track (edges count as free)."""
     cfg = PlannerConfig() if cfg is None else cfg
-    blocked = foot_frame_forbidden(forbidden, _as_legs(origins, "origins"), cfg.margin)
+    blocked = foot_frame_forbidden(forbidden, _as_legs(origins, "origins"), cfg)
     target = _as_legs(progress, "progress") + _as_legs(steps, "steps")
     return all(intervals.covering(blocked[i], float(target[i])) < 0 for i in range(N_LEGS))
 

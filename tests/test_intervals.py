@@ -125,3 +125,32 @@ def test_gaps_never_reach_into_the_set(raw: np.ndarray, x: float, cap: float) ->
             assert np.isclose(track[:, 0], x + ahead).any()
         if behind < cap:
             assert np.isclose(track[:, 1], x - behind).any()
+
+
+def test_fit_length_shrinks_only_what_fits() -> None:
+    sets = [[0.0, 0.5], [1.0, 1.3], [2.0, 2.6]]
+    out = iv.fit_length(sets, 0.45, 0.05)
+    # 0.5 m: 0.025 off each end; 0.3 m: shorter, unchanged; 0.6 m: would need 0.075 > 0.05.
+    np.testing.assert_allclose(out, [[0.025, 0.475], [1.0, 1.3], [2.0, 2.6]])
+    np.testing.assert_array_equal(iv.fit_length(sets, 0.45, 0.0), iv.merge(sets))
+    with pytest.raises(ValueError, match="max_shrink"):
+        iv.fit_length(sets, 0.45, -0.01)
+    with pytest.raises(ValueError, match="length"):
+        iv.fit_length(sets, float("nan"), 0.01)
+
+
+@SETTINGS
+@given(interval_sets(), st.floats(0.01, 2.0), st.floats(0.0, 0.5))
+def test_fit_length_gives_a_subset_with_bounded_shrink(
+    sets: np.ndarray, target: float, max_shrink: float
+) -> None:
+    merged = iv.merge(sets)
+    out = iv.fit_length(sets, target, max_shrink)
+    assert out.shape == merged.shape
+    np.testing.assert_array_equal(iv.merge(out), out)  # normalised
+    moved = np.any(out != merged, axis=1)
+    np.testing.assert_array_less(merged[:, 0] - 1e-12, out[:, 0])  # a subset, row by row
+    np.testing.assert_array_less(out[:, 1], merged[:, 1] + 1e-12)
+    assert np.all(out[:, 0] - merged[:, 0] <= max_shrink + 1e-12)
+    np.testing.assert_allclose(out[moved, 1] - out[moved, 0], target)
+    assert np.all(merged[moved, 1] - merged[moved, 0] >= target)

@@ -21,6 +21,7 @@ from frog_env.planner import (
     lags,
     nearest_available_sq,
     plan_period,
+    planning_intervals,
     stride_step,
 )
 
@@ -28,10 +29,14 @@ ORIGINS = np.array(HIP_X)
 EMPTY = np.zeros((0, 2))
 FREE = (EMPTY, EMPTY)
 CFG = PlannerConfig(
-    support_spread=None, edge_clearance=0.0, early_stop=False, split_long_posture=False
+    support_spread=None,
+    edge_clearance=0.0,
+    early_stop=False,
+    split_long_posture=False,
+    squeeze_margin=None,
 )
 """Algorithm 1 as the paper states it: the hand-computed cases below check exactly that. The
-four planner extensions (on by default) are tested on their own further down."""
+five planner extensions (on by default) are tested on their own further down."""
 DEFAULT = PlannerConfig()
 LF, RF, LH, RH = (LEG_INDEX[leg] for leg in ("LF", "RF", "LH", "RH"))
 
@@ -60,12 +65,14 @@ def run_plans(forbidden: tuple[np.ndarray, np.ndarray], periods: int) -> list[Pl
 def test_default_config_matches_paper() -> None:
     assert DEFAULT.support_spread is not None and DEFAULT.edge_clearance > 0  # extensions on
     assert DEFAULT.early_stop and DEFAULT.split_long_posture
+    assert DEFAULT.squeeze_margin is not None
     paper = dataclasses.replace(
         DEFAULT,
         support_spread=None,
         edge_clearance=0.0,
         early_stop=False,
         split_long_posture=False,
+        squeeze_margin=None,
     )
     assert paper == CFG
     assert (CFG.step_length, CFG.max_step, CFG.leg_length) == (0.20, 0.45, 0.75)
@@ -82,6 +89,9 @@ def test_default_config_matches_paper() -> None:
         ({"max_step": math.nan}, "max_step"),
         ({"leg_length": -1.0}, "leg_length"),
         ({"margin": -0.01}, "margin"),
+        ({"squeeze_margin": -0.01}, "squeeze_margin"),
+        ({"squeeze_margin": 0.06}, "squeeze_margin"),
+        ({"squeeze_margin": math.nan}, "squeeze_margin"),
         ({"search_factor": 1.0}, "search_factor"),
         ({"max_hip_amplitude": 2.0}, "max_hip_amplitude"),
         ({"step_length": 0.45}, "step_length"),
@@ -287,14 +297,25 @@ maps = st.tuples(strips, strips)
 progresses = st.lists(st.floats(0.0, 0.6), min_size=4, max_size=4).map(np.array)
 
 
-def strictly_inside(forbidden: tuple[np.ndarray, np.ndarray], leg: int, x: float) -> bool:
-    """``x`` (world) inside an inflated interval of the leg's track, beyond rounding."""
-    inflated = intervals.inflate(forbidden[LEG_TRACK[leg]], CFG.margin)
+def strictly_inside(
+    forbidden: tuple[np.ndarray, np.ndarray], leg: int, x: float, margin: float = CFG.margin
+) -> bool:
+    """``x`` (world) inside an interval of the leg's track inflated by ``margin``, beyond
+    rounding."""
+    inflated = intervals.inflate(forbidden[LEG_TRACK[leg]], margin)
     return bool(np.any((inflated[:, 0] + 1e-9 < x) & (x < inflated[:, 1] - 1e-9)))
 
 
-def feet_free(forbidden: tuple[np.ndarray, np.ndarray], world: np.ndarray) -> bool:
-    return not any(strictly_inside(forbidden, i, world[i]) for i in range(len(LEGS)))
+def feet_free(
+    forbidden: tuple[np.ndarray, np.ndarray], world: np.ndarray, margin: float = CFG.margin
+) -> bool:
+    return not any(strictly_inside(forbidden, i, world[i], margin) for i in range(len(LEGS)))
+
+
+def kept_margin(cfg: PlannerConfig) -> float:
+    """The least clearance (m) ``cfg`` keeps from a forbidden interval: its margin, or the
+    squeeze margin with the squeeze on."""
+    return cfg.margin if cfg.squeeze_margin is None else cfg.squeeze_margin
 
 
 @pytest.mark.parametrize("cfg", [CFG, DEFAULT], ids=["paper", "default"])
@@ -303,7 +324,7 @@ def feet_free(forbidden: tuple[np.ndarray, np.ndarray], world: np.ndarray) -> bo
 def test_plan_properties(
     cfg: PlannerConfig, forbidden: tuple[np.ndarray, np.ndarray], progress: np.ndarray
 ) -> None:
-    assume(feet_free(forbidden, ORIGINS + progress))
+    assume(feet_free(forbidden, ORIGINS + progress, kept_margin(cfg)))
     plan = plan_period(progress, ORIGINS, forbidden, cfg)
     again = plan_period(progress.copy(), ORIGINS, forbidden, cfg)
     for field in ("steps", "progress", "footholds", "N", "M"):
@@ -320,7 +341,7 @@ def test_plan_properties(
         np.testing.assert_array_equal(plan.steps, 0.0)
         return
     assert np.all(plan.steps <= cfg.max_step + 1e-9)  # LEVEL_TOLERANCE: rounding
-    assert feet_free(forbidden, plan.footholds), (plan.footholds, plan.reason)
+    assert feet_free(forbidden, plan.footholds, kept_margin(cfg)), (plan.footholds, plan.reason)
     if plan.gait == "trot":
         np.testing.assert_allclose(plan.steps, cfg.step_length)
 
@@ -472,3 +493,55 @@ def test_edge_clearance_moves_edge_footholds_into_free_ground() -> None:
     # Never beyond A_max, and a foot within the clearance of a long strip still stops.
     assert np.all(ext.steps <= CFG.max_step)
     assert plan_period(np.array([0.02, 0, 0, 0]), ORIGINS, left((0.52, 1.5)), cfg).stop
+
+
+SQUEEZE = dataclasses.replace(CFG, squeeze_margin=0.02)
+
+
+def test_squeeze_strides_a_gap_the_full_margin_makes_too_long() -> None:
+    """Strip [0.55, 0.92] (0.37 m): inflated [0.50, 0.97], 0.47 m >= A_max, so the paper's
+    planner walks LF to the near edge and stops. Squeezed to A_max - 0.005 = 0.445 m, i.e.
+    0.0125 m off each end (margins 0.0375 m >= 0.02), it is strided instead."""
+    strip = left((0.55, 0.92))
+    np.testing.assert_allclose(planning_intervals(strip[0], SQUEEZE), [[0.5125, 0.9575]])
+    assert [p.gait for p in run_plans(strip, 5)] == ["walk", "stop"]
+    plans = []
+    progress = initial_progress()
+    for _ in range(4):
+        plans.append(plan_period(progress, ORIGINS, strip, SQUEEZE))
+        progress = plans[-1].progress
+    assert not any(p.stop for p in plans)
+    lf = [p.footholds[LF] for p in plans]
+    assert 0.5125 in [pytest.approx(x) for x in lf] and 0.9575 in [pytest.approx(x) for x in lf]
+    assert all(not 0.5125 + 1e-9 < x < 0.9575 - 1e-9 for x in lf)
+
+
+def test_squeeze_never_goes_below_its_margin() -> None:
+    """Strip [0.55, 0.97] (0.42 m): fitting 0.445 m would leave 0.0125 m < 0.02 at each end,
+    so it keeps the full margin and the robot stops before it; an impassable strip (>= 0.5
+    m) is never squeezed."""
+    for strip in ((0.55, 0.97), (0.55, 1.05)):
+        inflated = intervals.inflate([strip], CFG.margin)
+        np.testing.assert_array_equal(planning_intervals([strip], SQUEEZE), inflated)
+        assert run_plans(left(strip), 5)[-1].stop
+        plan = plan_period(initial_progress(), ORIGINS, left(strip), SQUEEZE)
+        assert plan.gait == "walk" and plan.steps[LF] == pytest.approx(0.05)
+        nxt = plan_period(plan.progress, ORIGINS, left(strip), SQUEEZE)
+        assert nxt.stop
+
+
+@settings(max_examples=200, deadline=None)
+@given(forbidden=maps, progress=progresses)
+def test_squeeze_only_changes_plans_at_uncrossable_intervals(
+    forbidden: tuple[np.ndarray, np.ndarray], progress: np.ndarray
+) -> None:
+    """Where every inflated interval is crossable the squeeze changes nothing; where it
+    acts, the footholds keep at least the squeeze margin from every strip."""
+    plan = plan_period(progress, ORIGINS, forbidden, SQUEEZE)
+    paper = plan_period(progress, ORIGINS, forbidden, CFG)
+    longest = max(intervals.longest(intervals.inflate(t, CFG.margin)) for t in forbidden)
+    if longest < CFG.max_step:
+        assert (plan.gait, plan.reason) == (paper.gait, paper.reason)
+        np.testing.assert_array_equal(plan.steps, paper.steps)
+    elif feet_free(forbidden, ORIGINS + progress, SQUEEZE.squeeze_margin or 0.0):
+        assert plan.stop or feet_free(forbidden, plan.footholds, 0.02 - 1e-9)
