@@ -13,9 +13,10 @@ step residual in ``FrogCrossFoothold-v0``, radians of hip amplitude in
 
 Zero is the scripted baseline in both residual ids, so a trained residual policy whose
 actions stay within a few millimetres of zero has not moved away from the baseline,
-whatever its success rate says: a 1 mm constant residual already flips about a quarter of
-the outcomes (``benchmarks.sensitivity``). The validation split is the default: this is a
-diagnostic of training, not a leaderboard figure.
+whatever its success rate says: a 1 mm constant residual already flips about a tenth of
+the outcomes (``benchmarks.sensitivity``; a quarter with MuJoCo's default foot contact).
+The validation split is the default: this is a diagnostic of training, not a leaderboard
+figure.
 """
 
 from __future__ import annotations

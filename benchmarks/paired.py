@@ -6,8 +6,9 @@ Reads two files of ``baselines.evaluate`` (e.g. the scripted baseline at two com
 with two controller configs) and pairs their episodes by (suite, split, layout index). Per
 suite and in total it prints the successes of each, the episodes one side gained and lost,
 and the falls, violation endings and stops of each. This is how the README's "paired"
-comparisons (``62 -> 70 successes, 17 gained, 9 lost``) are counted: with about a quarter
-of the episodes flipping from a millimetre (``benchmarks.sensitivity``), a difference of
+comparisons (``62 -> 70 successes, 17 gained, 9 lost``) are counted: with a tenth to a
+quarter of the episodes flipping from a millimetre (``benchmarks.sensitivity``: 11 % at
+the current foot contact, 26 % with MuJoCo's default), a difference of
 success rates means little without the gained/lost counts behind it.
 """
 
