@@ -376,6 +376,19 @@ def test_repeated_planning_never_lands_inside(forbidden: tuple[np.ndarray, np.nd
 EARLY = dataclasses.replace(CFG, early_stop=True)
 
 
+def same_plan_if_crossable(
+    forbidden: tuple[np.ndarray, np.ndarray], plan: Plan, paper: Plan
+) -> bool:
+    """If every inflated interval of ``forbidden`` is crossable (shorter than A_max), assert
+    that an extension's ``plan`` is the paper's and return True; else return False."""
+    longest = max(intervals.longest(intervals.inflate(t, CFG.margin)) for t in forbidden)
+    if longest >= CFG.max_step:
+        return False
+    assert (plan.gait, plan.reason) == (paper.gait, paper.reason)
+    np.testing.assert_array_equal(plan.steps, paper.steps)
+    return True
+
+
 def test_early_stop_when_ideal_foothold_is_in_long_strip() -> None:
     """Strip [0.55, 1.2], inflated [0.50, 1.25]: LF's ideal foothold 0.65 is inside it and no
     stride crosses 0.75 m, so the robot stops now instead of stepping LF to the edge first
@@ -406,11 +419,9 @@ def test_early_stop_only_changes_plans_at_uncrossable_strips(
     it acts, the paper's plan would have walked a foot towards (or stopped at) that strip."""
     plan = plan_period(progress, ORIGINS, forbidden, EARLY)
     paper = plan_period(progress, ORIGINS, forbidden, CFG)
-    longest = max(intervals.longest(intervals.inflate(t, CFG.margin)) for t in forbidden)
-    if longest < CFG.max_step:
-        assert (plan.gait, plan.reason) == (paper.gait, paper.reason)
-        np.testing.assert_array_equal(plan.steps, paper.steps)
-    elif plan.stop and not paper.stop:
+    if same_plan_if_crossable(forbidden, plan, paper):
+        return
+    if plan.stop and not paper.stop:
         assert paper.gait == "walk" and "cannot stride" in plan.reason
 
 
@@ -539,9 +550,7 @@ def test_squeeze_only_changes_plans_at_uncrossable_intervals(
     acts, the footholds keep at least the squeeze margin from every strip."""
     plan = plan_period(progress, ORIGINS, forbidden, SQUEEZE)
     paper = plan_period(progress, ORIGINS, forbidden, CFG)
-    longest = max(intervals.longest(intervals.inflate(t, CFG.margin)) for t in forbidden)
-    if longest < CFG.max_step:
-        assert (plan.gait, plan.reason) == (paper.gait, paper.reason)
-        np.testing.assert_array_equal(plan.steps, paper.steps)
-    elif feet_free(forbidden, ORIGINS + progress, SQUEEZE.squeeze_margin or 0.0):
+    if same_plan_if_crossable(forbidden, plan, paper):
+        return
+    if feet_free(forbidden, ORIGINS + progress, SQUEEZE.squeeze_margin or 0.0):
         assert plan.stop or feet_free(forbidden, plan.footholds, 0.02 - 1e-9)
