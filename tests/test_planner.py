@@ -523,7 +523,7 @@ def test_squeeze_strides_a_gap_the_full_margin_makes_too_long() -> None:
         progress = plans[-1].progress
     assert not any(p.stop for p in plans)
     lf = [p.footholds[LF] for p in plans]
-    assert 0.5125 in [pytest.approx(x) for x in lf] and 0.9575 in [pytest.approx(x) for x in lf]
+    assert np.isclose(lf, 0.5125).any() and np.isclose(lf, 0.9575).any()  # both edges
     assert all(not 0.5125 + 1e-9 < x < 0.9575 - 1e-9 for x in lf)
 
 
@@ -552,5 +552,6 @@ def test_squeeze_only_changes_plans_at_uncrossable_intervals(
     paper = plan_period(progress, ORIGINS, forbidden, CFG)
     if same_plan_if_crossable(forbidden, plan, paper):
         return
-    if feet_free(forbidden, ORIGINS + progress, SQUEEZE.squeeze_margin or 0.0):
-        assert plan.stop or feet_free(forbidden, plan.footholds, 0.02 - 1e-9)
+    kept = kept_margin(SQUEEZE)
+    if feet_free(forbidden, ORIGINS + progress, kept):
+        assert plan.stop or feet_free(forbidden, plan.footholds, kept - 1e-9)
