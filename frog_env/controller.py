@@ -196,6 +196,17 @@ class ControllerConfig:
     """Extension (m): an anchored stance foot is never commanded into a forbidden interval
     inflated by this (``_keep_out_of_zones``); less than the planner's margin, so a foot at
     an inflated edge is untouched. 0 disables it."""
+    quiet_gated_lift_off: bool = True
+    """Extension: while lift-offs are gated (a walk period or a stop), a stance leg whose
+    one-step look-ahead crosses into its swing is fed forward like a leg already held at
+    lift-off (``_torques``): the gate decides only in the next step. The swing's first
+    targets start from another hip angle and knee (theta-_i is set at lift-off), so the
+    look-ahead's velocity and acceleration kicked a foot the gate then kept on the ground:
+    unloaded, it hopped forward 3-5 cm, into the zone at whose near edge it stood (dense test
+    layout 5), or under a big walk period the trunk tipped over. Trot periods are unchanged.
+    Paired, train layouts 0-49 of sparse, dense, ditch and noisy: 186 -> 187 (5 gained,
+    4 lost); validation layouts 25-49: 94 -> 95 (2 / 1); impassable train layouts 0-99:
+    98 -> 100 stopped (both falls gone). False: the look-ahead as in the paper's control."""
     resume_after_stop: bool = True
     """A stop plan followed by a non-stop plan (the next RF lift-off came before the halt)
     clears ``stopping``; otherwise the robot walks in place forever."""
@@ -1219,9 +1230,12 @@ class ScriptedController:
     def _torques(self, data: mujoco.MjData) -> FloatArray:
         q_des = self._targets_at(self.cpg.state, self._stance_angles(0))
         ahead = self.cpg.peek(self.dt)
-        # A leg waiting at lift-off (sequencer) stays put: its look-ahead would cross into
-        # the swing and the velocity/acceleration feed-forward would kick the foot off.
+        # A leg waiting at lift-off (sequencer), or reaching it while the gates have yet to
+        # decide (``quiet_gated_lift_off``), stays put: its look-ahead would cross into the
+        # swing and the velocity/acceleration feed-forward would kick the foot off.
         waiting = self._deferred
+        if self.cfg.quiet_gated_lift_off and (self._gating() or self.stopping):
+            waiting = waiting | ((self.cpg.state[:, 1] >= 0.0) & (ahead[:, 1] < 0.0))
         if waiting.any():
             ahead = np.where(waiting[:, None], self.cpg.state, ahead)
         q_next = self._targets_at(ahead, self._stance_angles(1))

@@ -14,7 +14,7 @@ from baselines.suites import get_suite
 from frog_env import constants as C
 from frog_env import robot
 from frog_env.amplitude import AmplitudeConfig, Amplitudes
-from frog_env.controller import ControllerConfig
+from frog_env.controller import HOLD_PHASE_MARGIN, ControllerConfig
 from frog_env.joint_targets import JointTargetConfig, joint_targets, leg_angles
 from frog_env.perception import ForbiddenMap
 from frog_env.terrain import Layout, Obstacle
@@ -404,3 +404,37 @@ def test_a_trot_foot_whose_swing_ends_in_the_air_lands_where_the_swing_ended() -
     assert x_end < zone_start
     assert abs(log.actual_x - x_end) < 0.03 and log.actual_x < zone_start - 0.05
     env.close()
+
+
+@pytest.mark.parametrize("stopping", [False, True])
+def test_a_leg_reaching_a_gated_lift_off_gets_no_swing_feed_forward(stopping: bool) -> None:
+    """While the gates decide (a walk period or a stop), a stance leg whose look-ahead
+    crosses lift-off is commanded like a leg the gate holds there: the swing's velocity and
+    acceleration would kick off a foot that may have to stay on the ground."""
+    u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
+    ctl, data = u.controller, u.data
+    RH = C.LEG_INDEX["RH"]
+    ctl.walk_period = True
+    ctl.cpg.set_gait(ctl.cfg.walk_gait)
+    ctl.stopping = stopping
+    assert ctl._gating() != stopping
+    state = ctl.cpg.state.copy()
+    radius = np.hypot(state[:, 0], state[:, 1])
+    phi = np.full(C.N_LEGS, np.pi / 2)
+    phi[RH] = np.pi - HOLD_PHASE_MARGIN
+    ctl.cpg.state = np.column_stack([radius * np.cos(phi), radius * np.sin(phi)])
+    ahead = ctl.cpg.peek(ctl.dt)
+    assert ahead[RH, 1] < 0.0 and np.all(np.delete(ahead[:, 1], RH) > 0.0)
+    history = list(ctl._q_hist)
+    base = ctl.cfg
+
+    def command(held: bool, quiet: bool) -> np.ndarray:
+        ctl.cfg = dataclasses.replace(base, quiet_gated_lift_off=quiet)
+        ctl._deferred = np.zeros(C.N_LEGS, dtype=bool)
+        ctl._deferred[RH] = held
+        ctl._q_hist = list(history)
+        return ctl._torques(data)
+
+    held = command(True, False)
+    np.testing.assert_array_equal(command(False, True), held)
+    assert not np.allclose(command(False, False), held)
