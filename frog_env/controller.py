@@ -1029,14 +1029,19 @@ class ScriptedController:
                 out[i] = hi - self._hips[i]
         return out
 
-    def _inflated_tracks(self, margin: float) -> tuple[FloatArray, ...]:
-        """The current map's tracks inflated by ``margin`` (m); recomputed only when the map
-        object changes (a new one per period), not every control step. Needs a map."""
-        assert self._fmap is not None
+    def _sync_map_cache(self) -> None:
+        """Drop the tracks cached for an older map (``_inflated``, ``_planning``): the map
+        object changes once per period, the caches are read every control step."""
         if self._inflated_of is not self._fmap:
             self._inflated = {}
             self._planning = None
             self._inflated_of = self._fmap
+
+    def _inflated_tracks(self, margin: float) -> tuple[FloatArray, ...]:
+        """The current map's tracks inflated by ``margin`` (m); recomputed only when the map
+        object changes (a new one per period), not every control step. Needs a map."""
+        assert self._fmap is not None
+        self._sync_map_cache()
         if margin not in self._inflated:
             self._inflated[margin] = tuple(intervals.inflate(t, margin) for t in self._fmap.tracks)
         return self._inflated[margin]
@@ -1125,7 +1130,7 @@ class ScriptedController:
         would stop it); None before the first map."""
         if self._fmap is None:
             return None
-        self._inflated_tracks(0.0)  # drops the cache of an older map
+        self._sync_map_cache()
         if self._planning is None:
             self._planning = tuple(
                 planning_intervals(t, self.cfg.planner) for t in self._fmap.tracks
