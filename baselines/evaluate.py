@@ -58,6 +58,7 @@ SUITE_FIXED_KEYS = ("terrain", "perception", "terminate_on_violation")
 INFO_KEYS = (
     "x_position",
     "y_position",
+    "ground_y",
     "yaw",
     "time",
     "energy",
@@ -384,6 +385,7 @@ TABLE_COLUMNS: tuple[tuple[str, str, float, str], ...] = (
     ("trot_fraction", "trot", 1.0, ".2f"),
     ("max_abs_yaw_deg", "yaw deg", 1.0, ".1f"),
     ("lateral_drift", "drift cm", 100.0, ".1f"),
+    ("track_drift", "track cm", 100.0, ".1f"),
 )
 """(figure, header, scale, format) of the stdout table's mean columns."""
 OUTCOME_LETTERS = {

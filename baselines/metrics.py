@@ -28,7 +28,10 @@ cost_of_transport            sum of ``info["energy"]`` (J, positive actuator wor
                              ``energy`` entry, ``-reward_energy / energy_weight`` (the reward
                              term is quantised, so this is approximate); NaN if neither
 max_abs_yaw_deg        deg   max ``|info["yaw"]|``
-lateral_drift          m     max ``|info["y_position"]|``
+lateral_drift          m     max ``|info["y_position"]|`` (the trunk centre: it sways with roll)
+track_drift            m     max ``|info["ground_y"]|``: how far the feet's tracks moved off
+                             their nominal lines (the trunk's axis at the ground, which does
+                             not sway with roll); NaN without ``ground_y``
 gaits                        the gait of every period, in order ("trot", "walk", "stop")
 gait_reasons                 the planner's reason of every period, in order
 ====================== ===== =================================================================
@@ -64,6 +67,7 @@ NUMERIC_FIGURES: Final = (
     "cost_of_transport",
     "max_abs_yaw_deg",
     "lateral_drift",
+    "track_drift",
 )
 """Figures summarised by mean and bootstrap CI."""
 RATE_FIGURES: Final = ("success", "fell")
@@ -195,6 +199,7 @@ def episode_metrics(
         "cost_of_transport": cost_of_transport(energy, distance),
         "max_abs_yaw_deg": math.degrees(yaw) if math.isfinite(yaw) else math.nan,
         "lateral_drift": _max_abs(i.get("y_position") for i in infos),
+        "track_drift": _max_abs(i.get("ground_y") for i in infos),
         "gaits": gaits,
         "gait_reasons": [str(p.reason) for p in periods] if periods is not None else [],
         "energy": energy,

@@ -236,14 +236,25 @@ class Perception:
             self._map = ForbiddenMap.empty()
         return self._map
 
-    def update(self, trunk_x: float, trunk_y: float = 0.0, yaw: float = 0.0) -> ForbiddenMap:
+    def update(
+        self,
+        trunk_x: float,
+        trunk_y: float = 0.0,
+        yaw: float = 0.0,
+        *,
+        ground_y: float | None = None,
+    ) -> ForbiddenMap:
         """The map after observing from trunk centre ``(trunk_x, trunk_y)`` (m) with heading
-        ``yaw`` (rad); with ``follow_robot`` the tracks move with the trunk."""
+        ``yaw`` (rad); with ``follow_robot`` the tracks move with the trunk: they are centred
+        on ``ground_y`` (m, where the trunk's axis meets the ground,
+        :func:`frog_env.robot.ground_y`; default ``trunk_y``), which unlike the trunk centre
+        does not sway when the trunk rolls."""
         x, y = _finite("trunk_x", trunk_x), _finite("trunk_y", trunk_y)
         yaw = _finite("yaw", yaw)
+        y_feet = y if ground_y is None else _finite("ground_y", ground_y)
         cfg = self._config
         if cfg.follow_robot:
-            self._track_y = (y + self._track_y0[0], y + self._track_y0[1])
+            self._track_y = (y_feet + self._track_y0[0], y_feet + self._track_y0[1])
             self._half_width = cfg.half_width + HIP_X[0] * abs(math.sin(yaw))
         if cfg.model == "camera":
             left, right = (np.vstack([self._map.tracks[k], self._seen(x, y, k)]) for k in (0, 1))

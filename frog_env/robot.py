@@ -87,6 +87,22 @@ def yaw_of(quat: FloatArray | list[float]) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
+def ground_y(qpos: FloatArray) -> float:
+    """World y (m) where the trunk's z axis meets the ground (z = 0).
+
+    The trunk's centre sways sideways when it rolls about the line of its feet (6 deg of
+    roll at 0.69 m moves it 7 cm), while the feet stay on their tracks. This point does not
+    move with that roll: it is the lateral position of the legs' planes at the ground.
+    """
+    z = float(qpos[2])
+    w, x, y, qz = (float(v) for v in qpos[3:7])
+    axis_y = 2.0 * (y * qz - w * x)
+    axis_z = 1.0 - 2.0 * (x * x + y * y)
+    if axis_z < 0.5:  # tilted past 60 deg (fallen): no meaningful ground point
+        return float(qpos[1])
+    return float(qpos[1]) - z * axis_y / axis_z
+
+
 def tilt(quat: FloatArray) -> float:
     """Angle (rad) between the trunk's z axis and the world vertical."""
     _w, x, y, _ = quat

@@ -571,3 +571,34 @@ def test_pd_hold_from_a_noisy_start_settles_and_stays(make_env, seed) -> None:
     assert np.hypot(settled[:, 0], settled[:, 1]).max() < 0.01, settled[-1]
     assert np.abs(settled[:, 2]).max() < 0.01
     assert np.abs(track - track[0]).max() < 0.03
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(-0.3, 0.3), st.floats(-0.4, 0.4), st.floats(0.3, 0.8), st.floats(-0.5, 0.5))
+def test_ground_y_does_not_move_when_the_trunk_rolls_about_a_ground_line(
+    y0: float, roll: float, height: float, yaw: float
+) -> None:
+    """A trunk rolled by ``roll`` about the ground line y = y0 has its centre at
+    y0 - h sin(roll) but its z axis still meets the ground at y0 (small yaw changes nothing:
+    the axis' ground point depends on the tilt only)."""
+    quat = np.empty(4)
+    mujoco.mju_euler2Quat(quat, np.array([roll, 0.0, 0.0]), "XYZ")
+    turn = np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+    q = np.empty(4)
+    mujoco.mju_mulQuat(q, turn, quat)
+    rot = np.empty(9)
+    mujoco.mju_quat2Mat(rot, q)
+    axis = rot.reshape(3, 3)[:, 2]
+    centre = np.array([1.0, y0, 0.0]) + height * axis
+    qpos = np.concatenate([centre, q])
+    assert robot.ground_y(qpos) == pytest.approx(y0, abs=1e-9)
+    assert abs(qpos[1] - y0) == pytest.approx(height * abs(axis[1]), abs=1e-9)
+
+
+def test_info_reports_the_ground_y(make_env) -> None:
+    env = make_env()
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(env.action_space.shape))
+    qpos = env.unwrapped.data.qpos
+    assert info["ground_y"] == pytest.approx(robot.ground_y(qpos))
+    assert info["y_position"] == pytest.approx(float(qpos[1]))

@@ -58,6 +58,7 @@ EPISODE_KEYS = {
     "cost_of_transport",
     "max_abs_yaw_deg",
     "lateral_drift",
+    "track_drift",
     "gaits",
 }
 
@@ -229,6 +230,9 @@ def test_episode_metrics_stream() -> None:
     assert m["gaits"] == ["trot", "walk", "trot", "trot"]
     assert m["max_abs_yaw_deg"] == pytest.approx(math.degrees(0.1))
     assert m["lateral_drift"] == pytest.approx(0.04)
+    assert math.isnan(m["track_drift"])  # no ground_y in these infos
+    swaying = [dict(i, ground_y=g) for i, g in zip(infos, (0.01, -0.03, 0.02), strict=True)]
+    assert metrics.episode_metrics(swaying)["track_drift"] == pytest.approx(0.03)
     clean = [dict(i, touchdowns=()) for i in infos]
     assert metrics.episode_metrics(clean)["outcome"] == "goal"
     assert metrics.episode_metrics(clean)["success"]

@@ -59,6 +59,17 @@ def test_perfect_map_tracks_follow_the_trunk(seed: int, dy: float, yaw: float) -
 
 
 @SETTINGS
+@given(seeds, st.floats(-0.3, 0.3), st.floats(-0.3, 0.3))
+def test_tracks_follow_the_ground_point_not_the_swaying_trunk(
+    seed: int, dy: float, sway: float
+) -> None:
+    layout = generate_layout(DENSE, seed)
+    p = Perception(layout, PerceptionConfig(), np.random.default_rng(seed))
+    expected = ForbiddenMap(track_intervals(layout, (0.3 + dy, -0.3 + dy)))
+    assert p.update(2.0, dy + sway, 0.0, ground_y=dy) == expected
+
+
+@SETTINGS
 @given(seeds)
 def test_noise_is_deterministic_per_seed(seed: int) -> None:
     layout = generate_layout(DENSE, seed)
@@ -230,3 +241,5 @@ def test_update_rejects_nan() -> None:
     p = Perception(lay(), CAMERA, np.random.default_rng(0))
     with pytest.raises(ValueError, match="trunk_x"):
         p.update(math.nan)
+    with pytest.raises(ValueError, match="ground_y"):
+        p.update(1.0, 0.0, 0.0, ground_y=math.inf)

@@ -188,7 +188,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._dt = self.sim.dt
         self._bind_observation()
         self._last_obs = np.zeros(self.observation_space.shape, dtype=np.float32)
-        self._last_kin = (0.0, 0.0, 0.0, 0.0)
+        self._last_kin = (0.0, 0.0, 0.0, 0.0, 0.0)
         self._state: tuple[list[float], list[float]] | None = None
         """The state as lists while :meth:`_finish` builds the observation, else None."""
 
@@ -273,7 +273,9 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.sim.reset(self.np_random, self.reset_noise_scale)
         qpos = self.data.qpos
         self.perception = Perception(layout, self.perception_config, self.np_random)
-        self.perception.update(float(qpos[0]), float(qpos[1]), robot.yaw_of(qpos[3:7]))
+        self.perception.update(
+            float(qpos[0]), float(qpos[1]), robot.yaw_of(qpos[3:7]), ground_y=robot.ground_y(qpos)
+        )
         self._violations = 0
         self._goal_x = layout.goal_x
         self._dt = self.sim.dt
@@ -353,7 +355,7 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             obs = self._last_obs.copy()
         else:
             if self._camera and self.update_perception_each_step and self.perception is not None:
-                self.perception.update(x_now, kin[1], kin[3])
+                self.perception.update(x_now, kin[1], kin[3], ground_y=kin[4])
             self._state = state
             try:
                 obs = self._get_obs()
@@ -388,31 +390,33 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def _kinematics(
         self, state: tuple[list[float], list[float]] | None = None
-    ) -> tuple[float, float, float, float]:
-        """Trunk x, y (m), forward velocity (m/s) and yaw (rad) of the current, finite, state
+    ) -> tuple[float, float, float, float, float]:
+        """Trunk x, y (m), forward velocity (m/s), yaw (rad) and ground y (m,
+        :func:`robot.ground_y`) of the current, finite, state
         (``state``: qpos and qvel as lists, if read already); kept as the last finite ones
         (for the info of a diverged step)."""
         if state is None:
             views = self.sim.views
             state = (views["qpos"].tolist(), views["qvel"].tolist())
         q = state[0]
-        kin = self._last_kin = (q[0], q[1], state[1][0], robot.yaw_of(q[3:7]))
+        kin = self._last_kin = (q[0], q[1], state[1][0], robot.yaw_of(q[3:7]), robot.ground_y(q))
         return kin
 
     def _info(
         self,
         terms: Mapping[str, float] | None,
-        kin: tuple[float, float, float, float] | None = None,
+        kin: tuple[float, float, float, float, float] | None = None,
         extra_info: Mapping[str, Any] | None = None,
     ) -> dict[str, Any]:
         """The step info; ``kin`` from :meth:`_kinematics` if already read for this state."""
         acc = self._acc
         if kin is None:
             kin = self._last_kin if acc.diverged else self._kinematics()
-        x, y, vx, yaw = kin
+        x, y, vx, yaw, y_ground = kin
         info: dict[str, Any] = {
             "x_position": x,
             "y_position": y,
+            "ground_y": y_ground,
             "x_velocity": vx,
             "yaw": yaw,
             "violations": self._violations,

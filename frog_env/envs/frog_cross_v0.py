@@ -133,7 +133,9 @@ class FrogCrossEnv(FrogBaseEnv):
     TimeLimit wrapper: 3000 steps (60 s) by default.
 
     ## Info
-    ``x_position``, ``y_position``, ``x_velocity``, ``yaw``, ``violations`` (episode count),
+    ``x_position``, ``y_position`` (trunk centre), ``ground_y`` (m, where the trunk's z axis
+    meets the ground: the lateral position of the feet's tracks, which unlike ``y_position``
+    does not sway when the trunk rolls), ``x_velocity``, ``yaw``, ``violations`` (episode count),
     ``touchdowns`` (this step's landings: leg, x, y, t, in_zone; a foot that regains contact
     within 1 cm of where it lost it, a bounce or a rock, is no new landing), ``fell``,
     ``goal_reached``,

@@ -139,7 +139,9 @@ class _ScriptedEnv(FrogBaseEnv):
     def _update_map(self) -> None:
         assert self.perception is not None
         qpos = self.data.qpos
-        self.perception.update(float(qpos[0]), float(qpos[1]), robot.yaw_of(qpos[3:7]))
+        self.perception.update(
+            float(qpos[0]), float(qpos[1]), robot.yaw_of(qpos[3:7]), ground_y=robot.ground_y(qpos)
+        )
 
     def _extra_info(self) -> dict[str, Any]:
         ctl = self.controller
