@@ -81,9 +81,10 @@ class PerceptionConfig:
     max_range: float = 3.0
     """Farthest mapped ground distance ahead of the camera (m), > 0."""
     follow_robot: bool = True
-    """Place the two foot tracks at the trunk's current y +- 0.30 m (the feet move with the
-    trunk when it drifts sideways) and widen them by ``0.45 |sin(yaw)|`` so both feet of a
-    side stay inside when the trunk yaws. False: tracks fixed at ``track_y``."""
+    """Place the two foot tracks at the robot's current ground y +- 0.30 m (the feet move
+    with it when it drifts sideways; ``Perception.update``'s ``ground_y``, else the trunk's
+    y) and widen them by ``0.45 |sin(yaw)|`` so both feet of a side stay inside when the
+    trunk yaws. False: tracks fixed at ``track_y``."""
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
