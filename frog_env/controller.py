@@ -89,6 +89,14 @@ class ControllerConfig:
     """Desired yaw (rad) per metre of lateral drift, steering back to the centre line."""
     max_heading_step: float = 0.04
     """Largest heading correction added to or removed from a step (m)."""
+    trot_heading_gain: float = 3.0
+    """``heading_gain`` in trot periods (extension). A trot stands on a diagonal pair whose
+    feet must slip sideways for the trunk to yaw, and at the walk's gain the correction
+    stays below what breaks them loose: a trot yawed 2.7 deg kept that yaw for 14 s and
+    drifted 17 cm (dense test layout 32). The walk keeps the low gain: there the stronger
+    correction slid feet into zones."""
+    trot_max_heading_step: float = 0.08
+    """``max_heading_step`` in trot periods (m)."""
     foothold_feedback: bool = True
     """Retarget theta+ during each swing from the measured hip and trunk velocity (else the
     planned eq. 7 amplitude is used open loop, as in the paper)."""
@@ -219,6 +227,8 @@ class ControllerConfig:
             "heading_gain",
             "lateral_gain",
             "max_heading_step",
+            "trot_heading_gain",
+            "trot_max_heading_step",
             "velocity_time_constant",
             "zone_clamp",
             "anchor_lag",
@@ -881,14 +891,19 @@ class ScriptedController:
 
         A pitch-only robot cannot turn, but its trunk yaws when the left hips travel further
         than the right ones. Half the needed side-to-side difference is added to the stance
-        sweep of one side's legs and removed from the other's.
+        sweep of one side's legs and removed from the other's; trot periods use the stronger
+        ``trot_heading_gain`` and ``trot_max_heading_step``.
         """
         cfg = self.cfg
         yaw, _, _ = robot.yaw_pitch_roll(data.qpos[3:7])
         yaw_des = float(np.clip(-cfg.lateral_gain * float(data.qpos[1]), -0.08, 0.08))
         track_width = abs(C.TRACK_Y[0] - C.TRACK_Y[1])
-        diff = cfg.heading_gain * (yaw - yaw_des) * track_width
-        half = float(np.clip(0.5 * diff, -cfg.max_heading_step, cfg.max_heading_step))
+        if self.walk_period:
+            gain, limit = cfg.heading_gain, cfg.max_heading_step
+        else:
+            gain, limit = cfg.trot_heading_gain, cfg.trot_max_heading_step
+        diff = gain * (yaw - yaw_des) * track_width
+        half = float(np.clip(0.5 * diff, -limit, limit))
         return SIDE * half
 
     def _steer(self, sweep: FloatArray) -> None:

@@ -249,6 +249,42 @@ def test_two_legs_crossing_lift_off_in_one_step_do_not_both_lift_off() -> None:
     assert ctl.cpg.state[RF, 1] >= 0.0  # held in stance, just before lift-off
 
 
+def _trot_from_offset(y0: float, cfg: ControllerConfig, seconds: float) -> tuple[float, float]:
+    """Trot on free ground from a start ``y0`` (m) off the centre line: (ground y, yaw deg)."""
+    from frog_env.controller import ScriptedController
+    from frog_env.perception import Perception, PerceptionConfig
+    from frog_env.sim import FrogSim
+
+    layout = Layout(12.0, "mark", ())
+    sim = FrogSim()
+    sim.load(layout)
+    rng = np.random.default_rng(0)
+    sim.reset(rng, 0.0)
+    sim.data.qpos[1] += y0
+    mujoco.mj_forward(sim.model, sim.data)
+    perception = Perception(layout, PerceptionConfig(), rng)
+    perception.update(0.0, y0, ground_y=y0)
+    ctl = ScriptedController(sim.model, sim.ids, sim.dt, cfg)
+    ctl.reset(sim.data)
+    while sim.data.time < seconds:
+        sim.step(ctl.command(sim.data, perception.map))
+    assert {p.gait for p in ctl.periods} == {"trot"}
+    yaw, _, _ = robot.yaw_pitch_roll(sim.data.qpos[3:7])
+    return robot.ground_y(sim.data.qpos), float(np.degrees(yaw))
+
+
+@pytest.mark.parametrize("y0", [0.15, -0.15])
+def test_a_trot_off_its_line_steers_back_within_a_few_metres(y0: float) -> None:
+    """``trot_heading_gain``: 15 cm off the centre line, the trot is back within 3 cm after
+    12 s (about 3 m) with its yaw under 5 deg; at the walk's gains it is still 5 cm off
+    (measured 6.7 cm)."""
+    y, yaw = _trot_from_offset(y0, ControllerConfig(), 12.0)
+    assert abs(y) < 0.03 and abs(yaw) < 5.0
+    if y0 > 0:
+        weak = ControllerConfig(trot_heading_gain=1.0, trot_max_heading_step=0.04)
+        assert _trot_from_offset(y0, weak, 12.0)[0] > 0.05
+
+
 @pytest.mark.parametrize("yaw_deg", [10.0, -10.0])
 def test_the_heading_correction_turns_a_yawed_trot_back(yaw_deg: float) -> None:
     """A pitch-only robot yaws only by slipping; the side-to-side stance-sweep difference
