@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from frog_env import intervals
 from frog_env.constants import HIP_X, LEG_INDEX, LEG_TRACK, LEGS
 from frog_env.planner import (
+    SQUEEZE_SLACK,
     Plan,
     PlannerConfig,
     blind_plan,
@@ -377,12 +378,16 @@ EARLY = dataclasses.replace(CFG, early_stop=True)
 
 
 def same_plan_if_crossable(
-    forbidden: tuple[np.ndarray, np.ndarray], plan: Plan, paper: Plan
+    forbidden: tuple[np.ndarray, np.ndarray],
+    plan: Plan,
+    paper: Plan,
+    limit: float = CFG.max_step,
 ) -> bool:
-    """If every inflated interval of ``forbidden`` is crossable (shorter than A_max), assert
-    that an extension's ``plan`` is the paper's and return True; else return False."""
+    """If every inflated interval of ``forbidden`` is shorter than ``limit`` (crossable:
+    A_max by default), assert that an extension's ``plan`` is the paper's and return True;
+    else return False."""
     longest = max(intervals.longest(intervals.inflate(t, CFG.margin)) for t in forbidden)
-    if longest >= CFG.max_step:
+    if longest >= limit:
         return False
     assert (plan.gait, plan.reason) == (paper.gait, paper.reason)
     np.testing.assert_array_equal(plan.steps, paper.steps)
@@ -546,11 +551,14 @@ def test_squeeze_never_goes_below_its_margin() -> None:
 def test_squeeze_only_changes_plans_at_uncrossable_intervals(
     forbidden: tuple[np.ndarray, np.ndarray], progress: np.ndarray
 ) -> None:
-    """Where every inflated interval is crossable the squeeze changes nothing; where it
-    acts, the footholds keep at least the squeeze margin from every strip."""
+    """Where every inflated interval is crossable with ``SQUEEZE_SLACK`` to spare (shorter
+    than A_max - 5 mm, the length the squeeze shrinks to) the squeeze changes nothing;
+    where it acts, the footholds keep at least the squeeze margin from every strip.
+    (Hypothesis found an inflated 0.4477 m interval, crossable with 2.3 mm to spare, that
+    the squeeze shrinks to 0.445 m: intervals within 5 mm of A_max are squeezed too.)"""
     plan = plan_period(progress, ORIGINS, forbidden, SQUEEZE)
     paper = plan_period(progress, ORIGINS, forbidden, CFG)
-    if same_plan_if_crossable(forbidden, plan, paper):
+    if same_plan_if_crossable(forbidden, plan, paper, CFG.max_step - SQUEEZE_SLACK):
         return
     kept = kept_margin(SQUEEZE)
     if feet_free(forbidden, ORIGINS + progress, kept):
