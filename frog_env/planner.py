@@ -206,8 +206,9 @@ def lags(progress_prev: ArrayLike, tolerance: float = 0.0) -> FloatArray:
 
 def planning_intervals(track: ArrayLike, cfg: PlannerConfig) -> FloatArray:
     """One track's forbidden intervals as the planner avoids them (world x, m): inflated by
-    ``cfg.margin``, then, with ``squeeze_margin``, each one a stride cannot cross shrunk to
-    A_max - ``SQUEEZE_SLACK`` where that leaves ``squeeze_margin`` at both ends
+    ``cfg.margin``, then, with ``squeeze_margin``, each one at least A_max -
+    ``SQUEEZE_SLACK`` long (so every one a stride cannot cross, and those within 5 mm of
+    A_max) shrunk to that length where that leaves ``squeeze_margin`` at both ends
     (``intervals.fit_length``)."""
     inflated = intervals.inflate(track, cfg.margin)
     if cfg.squeeze_margin is None:
