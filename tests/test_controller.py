@@ -249,47 +249,11 @@ def test_two_legs_crossing_lift_off_in_one_step_do_not_both_lift_off() -> None:
     assert ctl.cpg.state[RF, 1] >= 0.0  # held in stance, just before lift-off
 
 
-def _trot_from_offset(y0: float, cfg: ControllerConfig, seconds: float) -> tuple[float, float]:
-    """Trot on free ground from a start ``y0`` (m) off the centre line: (ground y, yaw deg)."""
-    from frog_env.controller import ScriptedController
-    from frog_env.perception import Perception, PerceptionConfig
-    from frog_env.sim import FrogSim
-
-    layout = Layout(12.0, "mark", ())
-    sim = FrogSim()
-    sim.load(layout)
-    rng = np.random.default_rng(0)
-    sim.reset(rng, 0.0)
-    sim.data.qpos[1] += y0
-    mujoco.mj_forward(sim.model, sim.data)
-    perception = Perception(layout, PerceptionConfig(), rng)
-    perception.update(0.0, y0, ground_y=y0)
-    ctl = ScriptedController(sim.model, sim.ids, sim.dt, cfg)
-    ctl.reset(sim.data)
-    while sim.data.time < seconds:
-        sim.step(ctl.command(sim.data, perception.map))
-    assert {p.gait for p in ctl.periods} == {"trot"}
-    yaw, _, _ = robot.yaw_pitch_roll(sim.data.qpos[3:7])
-    return robot.ground_y(sim.data.qpos), float(np.degrees(yaw))
-
-
-@pytest.mark.parametrize("y0", [0.15, -0.15])
-def test_a_trot_off_its_line_steers_back_within_a_few_metres(y0: float) -> None:
-    """``trot_heading_gain``: 15 cm off the centre line, the trot is back within 3 cm after
-    12 s (about 3 m) with its yaw under 5 deg; at the walk's gains it is still 5 cm off
-    (measured 6.7 cm)."""
-    y, yaw = _trot_from_offset(y0, ControllerConfig(), 12.0)
-    assert abs(y) < 0.03 and abs(yaw) < 5.0
-    if y0 > 0:
-        weak = ControllerConfig(trot_heading_gain=1.0, trot_max_heading_step=0.04)
-        assert _trot_from_offset(y0, weak, 12.0)[0] > 0.05
-
-
-@pytest.mark.parametrize("yaw_deg", [10.0, -10.0])
-def test_the_heading_correction_turns_a_yawed_trot_back(yaw_deg: float) -> None:
-    """A pitch-only robot yaws only by slipping; the side-to-side stance-sweep difference
-    (``heading_gain``) must act in trot periods too. Without it a trot started 10 deg off
-    keeps exactly that yaw (measured: 10.0 deg after 20 periods)."""
+def _trot_on_free_ground(
+    cfg: ControllerConfig, seconds: float, *, y0: float = 0.0, yaw_deg: float = 0.0
+) -> tuple[list[str], float, float]:
+    """Run the controller on free ground for ``seconds`` from a start ``y0`` (m) off the
+    centre line and ``yaw_deg`` off its heading: (period gaits, ground y (m), yaw (deg))."""
     from frog_env.controller import ScriptedController
     from frog_env.perception import Perception, PerceptionConfig
     from frog_env.sim import FrogSim
@@ -300,17 +264,43 @@ def test_the_heading_correction_turns_a_yawed_trot_back(yaw_deg: float) -> None:
     rng = np.random.default_rng(0)
     sim.reset(rng, 0.0)
     half = np.radians(yaw_deg) / 2
+    sim.data.qpos[1] += y0
     sim.data.qpos[3:7] = [np.cos(half), 0.0, 0.0, np.sin(half)]
     mujoco.mj_forward(sim.model, sim.data)
     perception = Perception(layout, PerceptionConfig(), rng)
-    perception.update(0.0)
-    ctl = ScriptedController(sim.model, sim.ids, sim.dt, ControllerConfig())
+    perception.update(0.0, y0, ground_y=y0)
+    ctl = ScriptedController(sim.model, sim.ids, sim.dt, cfg)
     ctl.reset(sim.data)
-    while sim.data.time < 16.0:
+    while sim.data.time < seconds:
         sim.step(ctl.command(sim.data, perception.map))
-    assert {p.gait for p in ctl.periods[1:]} == {"trot"}
     yaw, _, _ = robot.yaw_pitch_roll(sim.data.qpos[3:7])
-    assert abs(np.degrees(yaw)) < 0.8 * abs(yaw_deg)
+    gaits = [p.gait for p in ctl.periods]
+    return gaits, robot.ground_y(sim.data.qpos), float(np.degrees(yaw))
+
+
+@pytest.mark.parametrize("y0", [0.15, -0.15])
+def test_a_trot_off_its_line_steers_back_within_a_few_metres(y0: float) -> None:
+    """``trot_heading_gain``: 15 cm off the centre line, the trot is back within 3 cm after
+    12 s (about 3 m) with its yaw under 5 deg; at the walk's gains it is still 5 cm off
+    (measured 6.7 cm)."""
+    gaits, y, yaw = _trot_on_free_ground(ControllerConfig(), 12.0, y0=y0)
+    assert set(gaits) == {"trot"}
+    assert abs(y) < 0.03 and abs(yaw) < 5.0
+    if y0 > 0:
+        weak = ControllerConfig(trot_heading_gain=1.0, trot_max_heading_step=0.04)
+        gaits, y, _ = _trot_on_free_ground(weak, 12.0, y0=y0)
+        assert set(gaits) == {"trot"}
+        assert y > 0.05
+
+
+@pytest.mark.parametrize("yaw_deg", [10.0, -10.0])
+def test_the_heading_correction_turns_a_yawed_trot_back(yaw_deg: float) -> None:
+    """A pitch-only robot yaws only by slipping; the side-to-side stance-sweep difference
+    (``heading_gain``) must act in trot periods too. Without it a trot started 10 deg off
+    keeps exactly that yaw (measured: 10.0 deg after 20 periods)."""
+    gaits, _, yaw = _trot_on_free_ground(ControllerConfig(), 16.0, yaw_deg=yaw_deg)
+    assert set(gaits[1:]) == {"trot"}
+    assert abs(yaw) < 0.8 * abs(yaw_deg)
 
 
 def test_an_anchored_foot_is_not_commanded_into_a_zone() -> None:
