@@ -13,11 +13,19 @@ checkpoints, which say in which env steps the trajectory first left the recorded
 the physical trajectory is hashed, not rewards or info (new info keys, env kwargs or
 counted-only rules such as a slide violation must not break it).
 
+``tests/golden/extended.json`` (recorded at commit 1bc4a55, before the controller split of
+issue 24 part 2) covers what that file does not: the scripted baseline under each robustness
+suite's perturbations, non-zero residual actions on both residual ids, and the blind planner
+mode (plus pushed test episode 1: episode 0 falls within 4 s), each cut at
+``EXTENDED_MAX_TIME`` simulated seconds.
+
 Re-record only from the pre-refactor code (the recorder imports ``frog_env`` and
 ``baselines`` from ``--root``, default the working directory)::
 
     cd /tmp/base_wt && /work/main/.venv/bin/python /work/main/tests/test_golden.py \\
         --out /work/main/tests/golden/trajectories.json
+    cd /tmp/base_wt && /work/main/.venv/bin/python /work/main/tests/test_golden.py \\
+        --set extended --out /work/main/tests/golden/extended.json
 """
 
 from __future__ import annotations
@@ -37,10 +45,14 @@ from typing import Any, Final, Literal
 import numpy as np
 import pytest
 
-GOLDEN_FILE: Final = Path(__file__).resolve().parent / "golden" / "trajectories.json"
+GOLDEN_DIR: Final = Path(__file__).resolve().parent / "golden"
+GOLDEN_FILE: Final = GOLDEN_DIR / "trajectories.json"
+EXTENDED_FILE: Final = GOLDEN_DIR / "extended.json"
 MAX_SIM_TIME: Final = 40.0
 """Simulated seconds after which a golden episode is cut (keeps the whole file under a
 minute on one core)."""
+EXTENDED_MAX_TIME: Final = 30.0
+"""The cut of the extended cases (``EXTENDED_FILE``): about as long again for nine more."""
 ACTION_SEED: Final = 24
 """Seed of the fixed action sequence of the ``FrogCross-v0`` case (issue 24)."""
 ACTION_SCALE: Final = 0.3
@@ -70,6 +82,8 @@ class Case:
     env's shape; ``seeded``: uniform actions from ``ACTION_SEED``."""
     checkpoint_every: int
     """Env steps between qpos checkpoint digests."""
+    env_kwargs: tuple[tuple[str, Any], ...] = ()
+    """Env kwargs of the case over the suite's (e.g. ``planner_mode``)."""
 
 
 CASES: Final[tuple[Case, ...]] = (
@@ -77,6 +91,22 @@ CASES: Final[tuple[Case, ...]] = (
     Case("amplitude-zero-dense", AMPLITUDE_ID, "dense", 0, "zero", 50),
     Case("cross-seeded-dense", CROSS_ID, "dense", 0, "seeded", 50),
 )
+"""The cases of ``GOLDEN_FILE``."""
+ROBUST_NAMES: Final = ("payload", "slippery", "weak", "pushed", "miscalibrated", "robust")
+"""``baselines.suites.ROBUST_SUITES`` when the extended file was recorded."""
+EXTENDED_CASES: Final[tuple[Case, ...]] = (
+    *(Case(f"scripted-{s}", FOOTHOLD_ID, s, 0, "scripted", 1) for s in ROBUST_NAMES),
+    Case("scripted-pushed-1", FOOTHOLD_ID, "pushed", 1, "scripted", 1),
+    Case("foothold-seeded-dense", FOOTHOLD_ID, "dense", 0, "seeded", 1),
+    Case("amplitude-seeded-dense", AMPLITUDE_ID, "dense", 0, "seeded", 50),
+    Case("blind-dense", FOOTHOLD_ID, "dense", 0, "zero", 1, (("planner_mode", "blind"),)),
+)
+"""The cases of ``EXTENDED_FILE``: perturbed runs, non-zero residuals, the blind mode."""
+CASE_SETS: Final = {
+    "trajectories": (GOLDEN_FILE, CASES, MAX_SIM_TIME),
+    "extended": (EXTENDED_FILE, EXTENDED_CASES, EXTENDED_MAX_TIME),
+}
+"""Recorder ``--set`` name -> (golden file, its cases, default cut in simulated s)."""
 
 
 class _Digests:
@@ -124,7 +154,7 @@ def run_case(case: Case, max_time: float = MAX_SIM_TIME) -> dict[str, Any]:
     own = {k: v for k, v in policy.env_kwargs.items() if k not in FIXED_KEYS}
     if case.actions == "scripted" and policy.env_id != case.env_id:
         raise ValueError(f"case {case.name}: ScriptedPolicy runs {policy.env_id}")
-    env = gym.make(case.env_id, **{**suite.env_kwargs, **own})
+    env = gym.make(case.env_id, **{**suite.env_kwargs, **own, **dict(case.env_kwargs)})
     seed = suite.episode_seed(case.index)
     rng = np.random.default_rng(ACTION_SEED)
     shape = env.action_space.shape
@@ -196,17 +226,27 @@ def differences(name: str, golden: dict[str, Any], now: dict[str, Any]) -> list[
     return lines
 
 
-def _load_golden() -> dict[str, Any]:
-    return json.loads(GOLDEN_FILE.read_text(encoding="utf-8"))
+def _load_golden(path: Path = GOLDEN_FILE) -> dict[str, Any]:
+    return json.loads(path.read_text(encoding="utf-8"))
 
 
-def test_golden_covers_every_suite() -> None:
-    """The file holds the scripted baseline on every suite plus the two other ids."""
-    cases = _load_golden()["cases"]
-    assert sorted(cases) == sorted(c.name for c in CASES)
-    for case in CASES:
+@pytest.mark.parametrize("set_name", sorted(CASE_SETS))
+def test_golden_covers_every_suite(set_name: str) -> None:
+    """The files hold the scripted baseline on every suite plus the two other ids, and each
+    robustness suite, non-zero residuals and the blind mode."""
+    path, set_cases, _ = CASE_SETS[set_name]
+    cases = _load_golden(path)["cases"]
+    assert sorted(cases) == sorted(c.name for c in set_cases)
+    for case in set_cases:
         assert cases[case.name]["env_id"] == case.env_id
         assert cases[case.name]["suite"] == case.suite
+
+
+def test_extended_cases_cover_the_robust_suites() -> None:
+    """Every robustness suite of ``baselines.suites`` has its extended case."""
+    from baselines.suites import ROBUST_SUITES
+
+    assert tuple(s.name for s in ROBUST_SUITES) == ROBUST_NAMES
 
 
 def test_differences_name_the_stream_and_step() -> None:
@@ -230,10 +270,13 @@ def test_differences_name_the_stream_and_step() -> None:
     assert differences("k", golden, dict(golden)) == []
 
 
+ALL_CASES: Final = tuple((path, c) for path, cases, _ in CASE_SETS.values() for c in cases)
+
+
 @pytest.mark.slow  # about 3 s of CPU per case, 25 s for all (kept in the default run)
-@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
-def test_trajectory_matches_golden(case: Case) -> None:
-    golden = _load_golden()
+@pytest.mark.parametrize(("path", "case"), ALL_CASES, ids=[c.name for _, c in ALL_CASES])
+def test_trajectory_matches_golden(path: Path, case: Case) -> None:
+    golden = _load_golden(path)
     recorded = golden["cases"][case.name]
     now = run_case(case, golden["max_time"])
     diff = differences(case.name, recorded, now)
@@ -283,9 +326,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         prog="tests/test_golden.py", description="record golden trajectory digests"
     )
     parser.add_argument("--out", required=True, help="golden JSON file to write")
+    parser.add_argument(
+        "--set", default="trajectories", choices=sorted(CASE_SETS), help="cases to record"
+    )
     parser.add_argument("--root", default=".", help="checkout whose frog_env is recorded")
-    parser.add_argument("--max-time", type=float, default=MAX_SIM_TIME, help="simulated s")
+    parser.add_argument("--max-time", type=float, help="simulated s (default: the set's, 40 or 30)")
     args = parser.parse_args(argv)
+    if args.max_time is None:
+        args.max_time = CASE_SETS[args.set][2]
     root = Path(args.root).resolve()
     if not (root / "frog_env" / "__init__.py").is_file():
         parser.error(f"--root: {str(root)!r} holds no frog_env package")
@@ -299,7 +347,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not where.is_relative_to(root):
         parser.error(f"--root: frog_env imports from {where}, not from {root}")
     cases = {}
-    for case in CASES:
+    for case in CASE_SETS[args.set][1]:
         cases[case.name] = run_case(case, args.max_time)
         r = cases[case.name]
         print(f"{case.name:24s} {r['steps']:5d} steps  x {r['final_x']:.3f}  t {r['final_time']}")
