@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import gymnasium as gym
 import mujoco
@@ -15,9 +16,18 @@ from frog_env import constants as C
 from frog_env import robot
 from frog_env.amplitude import AmplitudeConfig, Amplitudes
 from frog_env.controller import HOLD_PHASE_MARGIN, ControllerConfig
+from frog_env.controller.actuation import Actuation
+from frog_env.controller.map_view import MapView
+from frog_env.controller.oscillator import GaitCPG
+from frog_env.controller.sensors import Sensors
+from frog_env.controller.stance import StanceSweep
+from frog_env.controller.swing import SwingRetarget
 from frog_env.joint_targets import JointTargetConfig, joint_targets, leg_angles
 from frog_env.perception import ForbiddenMap
 from frog_env.terrain import Layout, Obstacle
+
+DT = 0.02
+"""Control step (s) of the stage objects built in these tests."""
 
 
 def test_knee_flexes_only_in_swing_and_hip_keeps_the_leg_angle() -> None:
@@ -59,9 +69,9 @@ def test_plans_start_from_realised_footholds() -> None:
     u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 5)
     ctl = u.controller
     feet = u.data.site_xpos[u.sim.ids.foot_sites][:, 0]
-    progress = ctl._progress(u.data)
-    on_ground = ctl.cpg.state[:, 1] >= 0
-    where = ctl.origins + progress
+    progress = ctl.planner.realised_progress(feet, ctl.swing.targets, ctl.cpg.in_swing())
+    on_ground = ctl.cpg.in_stance()
+    where = ctl.planner.origins + progress
     assert np.all(np.abs(where[on_ground] - feet[on_ground]) <= ctl.cfg.progress_tolerance + 1e-9)
 
 
@@ -110,6 +120,8 @@ def test_baseline_crosses_a_simple_layout() -> None:
     assert info["goal_reached"], info
     assert u.violations == 0 and not info["fell"]
     assert "walk" in [p.gait for p in u.controller.periods]
+    walks, velocity = _walk_periods_in_velocity_stance(layout, ControllerConfig())
+    assert walks == velocity > 0  # the default stance mode: the velocity stance in walks
 
 
 def test_blind_mode_never_walks() -> None:
@@ -146,6 +158,44 @@ def test_controller_config_rejects_bad_values() -> None:
         ControllerConfig(stop_anchor_lag=-0.1)
     with pytest.raises(ValueError, match="mode"):
         ControllerConfig(mode="teleport")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=r"stance_mode='velocity' must be one of"):
+        ControllerConfig(stance_mode="velocity")  # type: ignore[arg-type]
+
+
+def test_the_stance_mode_picks_the_velocity_stance_in_walk_periods_only() -> None:
+    """ "walk_velocity" (default): the velocity stance in walk periods, the planned one in
+    trot periods; "planned" (the paper): the planned one everywhere."""
+    default, paper = ControllerConfig(), ControllerConfig(stance_mode="planned")
+    assert default.velocity_stance(True) and not default.velocity_stance(False)
+    assert not paper.velocity_stance(True) and not paper.velocity_stance(False)
+
+
+def test_a_planned_stance_walk_takes_no_velocity_stance() -> None:
+    """The paper's planned stance (``stance_mode="planned"``) in the walk periods too: no
+    leg takes the velocity stance in them on this layout (no zone near an airborne foot);
+    with the default every walk period has one (``test_baseline_crosses_a_simple_layout``)."""
+    layout = Layout(4.0, "mark", (Obstacle(1.9, 2.05, 0.1, 0.5),))
+    cfg = ControllerConfig(stance_mode="planned")
+    walks, velocity = _walk_periods_in_velocity_stance(layout, cfg)
+    assert walks > 0 and velocity == 0
+
+
+def _walk_periods_in_velocity_stance(layout: Layout, cfg: ControllerConfig) -> tuple[int, int]:
+    """(env steps in a walk period, those with a leg in the velocity stance) of an episode
+    of ``FrogCrossFoothold-v0`` (at most 80 periods)."""
+    env = gym.make("frog_env/FrogCrossFoothold-v0", controller=cfg)
+    env.reset(seed=0, options={"layout": layout})
+    ctl = env.unwrapped.controller
+    walks = velocity = 0
+    for _ in range(80):
+        _, _, terminated, truncated, _ = env.step(np.zeros(4, np.float32))
+        if ctl.walk_period:
+            walks += 1
+            velocity += bool(ctl.stance.velocity.any())
+        if terminated or truncated:
+            break
+    env.close()
+    return walks, velocity
 
 
 def test_legs_in_stance_share_the_trunk_weight() -> None:
@@ -162,31 +212,39 @@ def test_legs_in_stance_share_the_trunk_weight() -> None:
 def test_a_swing_caught_by_a_stop_lands_behind_the_strip_not_under_its_hip() -> None:
     """A stop retargets a swing under its hip; if that ground is forbidden the foot goes to
     ``edge_clearance`` behind the (inflated) strip instead."""
-    u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
-    ctl = u.controller
-    track = np.array([[1.0, 2.0]])
-    ctl._fmap = ForbiddenMap((track, track))
-    planner = ctl.cfg.planner
-    ctl._liftoff_x[0] = 0.4  # lifted off behind the strip
-    assert ctl._stop_foothold(0, 0.5) == 0.5  # free ground: under the hip
+    cfg = ControllerConfig()
+    swing, view = _swing_lifted_off_at(0.4, cfg, np.array([[1.0, 2.0]]))  # behind the strip
+    planner = cfg.planner
+    assert swing.stop_foothold(0, 0.5, view) == 0.5  # free ground: under the hip
     edge = 1.0 - planner.margin - planner.edge_clearance
-    assert ctl._stop_foothold(0, 1.5) == pytest.approx(edge)
-    assert ctl._stop_foothold(0, 1.0 - planner.margin / 2) == pytest.approx(edge)
+    assert swing.stop_foothold(0, 1.5, view) == pytest.approx(edge)
+    assert swing.stop_foothold(0, 1.0 - planner.margin / 2, view) == pytest.approx(edge)
+    assert swing.stop_foothold(0, 1.5, None) == 1.5  # no map yet: under the hip
+
+
+def _swing_lifted_off_at(
+    x: float, cfg: ControllerConfig, track: np.ndarray
+) -> tuple[SwingRetarget, MapView]:
+    """A swing stage whose LF lifted off at world ``x``, and a view of ``track`` on both
+    tracks."""
+    swing = SwingRetarget(cfg, DT)
+    feet = np.array(C.HIP_X, dtype=np.float64)
+    feet[0] = x
+    swing.lift_off(np.array([True, False, False, False]), feet, stopping=True)
+    assert swing.lift_off_x[0] == x and swing.stop_swings[0]
+    return swing, MapView(ForbiddenMap((track, track)), cfg.planner, cfg.zone_clamp)
 
 
 def test_a_stop_swing_never_carries_a_foot_back_across_a_zone() -> None:
     """A foot that lifted off beyond a zone (it had strided over it) steps in place when the
     stop would set it down under a hip still behind (or inside) that zone; without a zone in
     between it goes under its hip as before."""
-    u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
-    ctl = u.controller
-    track = np.array([[1.0, 1.2]])
-    ctl._fmap = ForbiddenMap((track, track))
-    ctl._liftoff_x[0] = 1.5
-    assert ctl._stop_foothold(0, 0.9) == 1.5  # hip behind the zone: in place
-    assert ctl._stop_foothold(0, 1.1) == 1.5  # hip inside the zone: in place
-    assert ctl._stop_foothold(0, 1.4) == 1.4  # nothing in between: under the hip
-    assert ctl._stop_foothold(0, 1.7) == 1.7  # ahead of the foot: under the hip
+    swing, view = _swing_lifted_off_at(1.5, ControllerConfig(), np.array([[1.0, 1.2]]))
+    assert swing.stop_foothold(0, 0.9, view) == 1.5  # hip behind the zone: in place
+    assert swing.stop_foothold(0, 1.1, view) == 1.5  # hip inside the zone: in place
+    assert swing.stop_foothold(0, 1.4, view) == 1.4  # nothing in between: under the hip
+    assert swing.stop_foothold(0, 1.7, view) == 1.7  # ahead of the foot: under the hip
+    assert view.crosses_back(0, 0.9, 1.5) and not view.crosses_back(0, 1.4, 1.5)
 
 
 @pytest.mark.parametrize("hold", [True, False])
@@ -203,22 +261,24 @@ def test_a_stance_foot_that_has_not_touched_yet_holds_its_world_x(hold: bool) ->
     L = ctl.cfg.amplitude.leg_length
     data.qpos[2] += 0.10  # every foot in the air
     mujoco.mj_forward(u.model, data)
-    ctl.cpg.state[:, 1] = np.abs(ctl.cpg.state[:, 1]) + 0.1  # all in stance
-    ctl.vel_stance[:] = True
-    ctl._had_contact[:] = False
-    ctl._data = data
-    ctl._hips = robot.hip_positions(data, u.sim.ids)[:, 0].copy()
-    ctl._sweep_stances()
-    world = ctl._hips + L * np.sin(ctl.stance_angle)
-    angle0 = ctl.stance_angle.copy()
+    cpg = GaitCPG(ctl.cfg.trot)
+    cpg.state[:, 1] = np.abs(cpg.state[:, 1]) + 0.1  # all in stance
+    stance = StanceSweep(ctl.cfg, DT)
+    stance.follow_from(np.ones(C.N_LEGS, dtype=bool), np.zeros(C.N_LEGS))  # never touched
+    no_steer = np.zeros(C.N_LEGS)
+    before = Sensors.read(data, u.sim.ids)
+    assert not before.loaded.any()
+    stance.sweep(cpg, before, None, no_steer, 0.0, stopping=False)
+    world = before.hips_x + L * np.sin(stance.angle)
+    angle0 = stance.angle.copy()
     data.qpos[0] += 0.05  # the trunk moves on
     mujoco.mj_forward(u.model, data)
-    ctl._hips = robot.hip_positions(data, u.sim.ids)[:, 0].copy()
-    ctl._sweep_stances()
+    after = Sensors.read(data, u.sim.ids)
+    stance.sweep(cpg, after, None, no_steer, 0.0, stopping=False)
     if hold:
-        assert np.allclose(ctl._hips + L * np.sin(ctl.stance_angle), world, atol=1e-9)
+        assert np.allclose(after.hips_x + L * np.sin(stance.angle), world, atol=1e-9)
     else:
-        assert np.array_equal(ctl.stance_angle, angle0)
+        assert np.array_equal(stance.angle, angle0)
     env.close()
 
 
@@ -228,25 +288,27 @@ def test_two_legs_crossing_lift_off_in_one_step_do_not_both_lift_off() -> None:
     u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
     ctl, data = u.controller, u.data
     LF, RF = C.LEG_INDEX["LF"], C.LEG_INDEX["RF"]
-    ctl.walk_period = True
-    ctl.cpg.set_gait(ctl.cfg.walk_gait)
-    ctl.stopping = False
-    ctl.period_order = (RF, C.LEG_INDEX["RH"], C.LEG_INDEX["LH"], LF)
-    ctl.swung[:] = True
-    ctl.swung[LF] = False  # LF's turn; RF's lift-off would start the next period
-    ctl._rf_pending = False
-    ctl.planned_footholds = robot.foot_positions(data, u.sim.ids)[:, 0].copy()
+    gates, cpg = ctl.gates, ctl.cpg
+    cpg.set_gait(ctl.cfg.walk_gait)
+    gates.order = (RF, C.LEG_INDEX["RH"], C.LEG_INDEX["LH"], LF)
+    gates.swung[:] = True
+    gates.swung[LF] = False  # LF's turn; RF's lift-off would start the next period
+    gates.rf_pending = False
+    assert gates.next_in_turn() == LF
+    sensors = Sensors.read(data, u.sim.ids)
+    footholds = sensors.feet_x.copy()
     crossing = np.zeros(C.N_LEGS, dtype=bool)
     crossing[[LF, RF]] = True
-    state = ctl.cpg.state.copy()
+    state = cpg.state.copy()
     state[:, 1] = np.where(crossing, -0.01, np.abs(state[:, 1]) + 0.1)
-    ctl.cpg.state = state
-    ctl._events = (np.zeros(C.N_LEGS, dtype=bool), crossing.copy())
-    assert ctl._gating()
-    ctl._gate_lift_offs(data)
-    released = ctl._events[1]
+    cpg.state = state
+    defer = gates.gate(cpg, crossing, sensors, footholds, ctl.trunk.v_cmd)
+    released = crossing & ~defer
     assert released[LF] and not released[RF]
-    assert ctl.cpg.state[RF, 1] >= 0.0  # held in stance, just before lift-off
+    assert gates.swung[LF] and gates.last_swung == LF
+    cpg.hold_before_lift_off(defer, HOLD_PHASE_MARGIN)
+    assert cpg.state[RF, 1] >= 0.0  # held in stance, just before lift-off
+    assert cpg.phases()[RF] == pytest.approx(np.pi - HOLD_PHASE_MARGIN)
 
 
 def _trot_on_free_ground(
@@ -307,25 +369,25 @@ def test_an_anchored_foot_is_not_commanded_into_a_zone() -> None:
     """``zone_clamp``: a held foot whose command (hip + offset) lies in an inflated zone is
     put at the zone's edge on its anchor's side; free commands and feet anchored inside a
     zone are unchanged."""
-    u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
-    ctl = u.controller
+    cfg = ControllerConfig()
     track = np.array([[1.0, 1.5]])
-    ctl._fmap = ForbiddenMap((track, track))
-    ctl._hips = np.array([0.9, 0.9, 0.2, 0.2])
-    ctl.anchor = np.array([0.95, 0.95, 1.2, 0.1])
+    view = MapView(ForbiddenMap((track, track)), cfg.planner, cfg.zone_clamp)
+    stance = StanceSweep(cfg, DT)
+    hips = np.array([0.9, 0.9, 0.2, 0.2])
+    stance.anchor = np.array([0.95, 0.95, 1.2, 0.1])
     offset = np.array([0.12, 0.05, 0.05, 0.0])  # LF's command 1.02 is in [0.98, 1.52]
     held = np.array([True, True, True, False])
-    out = ctl._keep_out_of_zones(held, offset)
-    lo = 1.0 - ctl.cfg.zone_clamp
+    out = stance.keep_out_of_zones(held, offset, hips, view)
+    lo = 1.0 - cfg.zone_clamp
     assert out[0] == pytest.approx(lo - 0.9)
     assert out[1] == offset[1]  # 0.95 is free
     assert out[2] == offset[2]  # anchored inside: left alone
     assert out[3] == offset[3]  # not held
-    ctl._hips[0] = 1.6
-    ctl.anchor[0] = 1.6
-    assert ctl._keep_out_of_zones(held, np.array([-0.1, 0, 0, 0]))[0] == pytest.approx(
-        1.5 + ctl.cfg.zone_clamp - 1.6
-    )
+    assert stance.keep_out_of_zones(held, offset, hips, None) is offset  # no map yet
+    hips[0] = 1.6
+    stance.anchor[0] = 1.6
+    out = stance.keep_out_of_zones(held, np.array([-0.1, 0, 0, 0]), hips, view)
+    assert out[0] == pytest.approx(1.5 + cfg.zone_clamp - 1.6)
     with pytest.raises(ValueError, match="zone_clamp"):
         ControllerConfig(zone_clamp=-0.01)
 
@@ -371,22 +433,22 @@ def test_a_stop_after_a_walk_lifts_one_leg_at_a_time_and_comes_to_rest() -> None
     assert info["stopped"] and not info["fell"] and env.unwrapped.violations == 0
 
 
-def test_a_foot_past_a_mark_stays_planted_in_a_stop() -> None:
+def test_a_foot_past_a_mark_stays_planted_in_a_stop(monkeypatch: pytest.MonkeyPatch) -> None:
     """Impassable test layout 10: RF strides over a small mark just before the stop plan.
     Its stop swing would carry it back across the mark (under its hip, or behind the mark):
     it stays planted instead, and no foot lands in a zone."""
     env = impassable_episode(10)
     ctl = env.unwrapped.controller
     planted: set[int] = set()
-    crosses_back = ctl._crosses_back
+    crosses_back = MapView.crosses_back
 
-    def logged(leg: int, target: float, foot: float) -> bool:
-        out = crosses_back(leg, target, foot)
+    def logged(view: MapView, leg: int, target: float, foot: float) -> bool:
+        out = crosses_back(view, leg, target, foot)
         if out and ctl.stopping:
             planted.add(leg)
         return out
 
-    ctl._crosses_back = logged
+    monkeypatch.setattr(MapView, "crosses_back", logged)
     info = run_to_end(env)
     assert C.LEG_INDEX["RF"] in planted
     assert info["stopped"] and not info["fell"] and env.unwrapped.violations == 0
@@ -414,14 +476,14 @@ def test_a_trot_foot_whose_swing_ends_in_the_air_lands_where_the_swing_ended() -
     ctl = u.controller
     lh = C.LEG_INDEX["LH"]
     swing_end: list[float] = []
-    start_stance = ctl._start_stance
+    start_stance = ctl.stance.start
 
-    def logged(i: int, data: mujoco.MjData) -> None:
-        if i == lh and 8.5 < data.time < 9.5:
-            swing_end.append(float(robot.foot_positions(data, u.sim.ids)[lh, 0]))
-        start_stance(i, data)
+    def logged(leg: int, sensors: Sensors, *args: object) -> None:
+        if leg == lh and 8.5 < sensors.time < 9.5:
+            swing_end.append(float(sensors.feet_x[lh]))
+        start_stance(leg, sensors, *args)  # type: ignore[arg-type]
 
-    ctl._start_stance = logged
+    ctl.stance.start = logged  # type: ignore[method-assign]
     while u.data.time < 10.0:
         env.step(np.zeros(4, np.float32))
     log = next(f for f in ctl.footholds if f.leg == lh and abs(f.planned_x - 1.527) < 0.005)
@@ -440,10 +502,14 @@ def test_a_leg_reaching_a_gated_lift_off_gets_no_swing_feed_forward(stopping: bo
     u, _, _ = run("frog_env/FrogCrossFoothold-v0", Layout(3.0, "mark", ()), 2)
     ctl, data = u.controller, u.data
     RH = C.LEG_INDEX["RH"]
+    assert not ctl.quiet_lift_offs  # a trot period
     ctl.walk_period = True
     ctl.cpg.set_gait(ctl.cfg.walk_gait)
     ctl.stopping = stopping
-    assert ctl._gating() != stopping
+    assert ctl.gating != stopping
+    assert ctl.quiet_lift_offs
+    ctl.cfg = dataclasses.replace(ctl.cfg, quiet_gated_lift_off=False)
+    assert not ctl.quiet_lift_offs
     state = ctl.cpg.state.copy()
     radius = np.hypot(state[:, 0], state[:, 1])
     phi = np.full(C.N_LEGS, np.pi / 2)
@@ -451,16 +517,118 @@ def test_a_leg_reaching_a_gated_lift_off_gets_no_swing_feed_forward(stopping: bo
     ctl.cpg.state = np.column_stack([radius * np.cos(phi), radius * np.sin(phi)])
     ahead = ctl.cpg.peek(ctl.dt)
     assert ahead[RH, 1] < 0.0 and np.all(np.delete(ahead[:, 1], RH) > 0.0)
-    history = list(ctl._q_hist)
-    base = ctl.cfg
+    sensors = Sensors.read(data, u.sim.ids)
+    v = ctl.trunk.v_cmd
+    angles = (ctl.stance.angles(v, ahead=False), ctl.stance.angles(v, ahead=True))
 
     def command(held: bool, quiet: bool) -> np.ndarray:
-        ctl.cfg = dataclasses.replace(base, quiet_gated_lift_off=quiet)
-        ctl._deferred = np.zeros(C.N_LEGS, dtype=bool)
-        ctl._deferred[RH] = held
-        ctl._q_hist = list(history)
-        return ctl._torques(data)
+        deferred = np.zeros(C.N_LEGS, dtype=bool)
+        deferred[RH] = held
+        act = Actuation(ctl.model, ctl.ids, ctl.cfg, ctl.dt)  # the same (empty) history
+        return act.command(
+            ctl.cpg, ctl.amps, 1.0, angles, ctl.stance.extension, deferred, quiet, sensors
+        )
 
     held = command(True, False)
     np.testing.assert_array_equal(command(False, True), held)
     assert not np.allclose(command(False, False), held)
+
+
+def test_the_sensors_are_read_once_per_control_step() -> None:
+    """The snapshot holds what the stages read, as read-only copies; the driver reads it in
+    ``advance`` and its ``commit`` and ``finish`` use that reading."""
+    env = gym.make("frog_env/FrogCrossFoothold-v0")
+    env.reset(seed=0, options={"layout": Layout(3.0, "mark", ())})
+    u = env.unwrapped
+    ctl, data, ids = u.controller, u.data, u.sim.ids
+    s = Sensors.read(data, ids)
+    assert s.is_of(data) and s.trunk_x == data.qpos[0] and s.trunk_vx == data.qvel[0]
+    np.testing.assert_array_equal(s.feet, robot.foot_positions(data, ids))
+    np.testing.assert_array_equal(s.hips_x, robot.hip_positions(data, ids)[:, 0])
+    np.testing.assert_array_equal(s.forces, robot.foot_forces(data, ids))
+    assert s.com_x == data.subtree_com[ids.trunk, 0]
+    assert s.yaw == robot.yaw_pitch_roll(data.qpos[3:7])[0]
+    with pytest.raises(ValueError, match="read-only"):
+        s.feet[0, 0] = 1.0
+    reads: list[float] = []
+    read = Sensors.read
+
+    def counted(data: mujoco.MjData, ids: robot.RobotIds) -> Sensors:
+        reads.append(float(data.time))
+        return read(data, ids)
+
+    Sensors.read = counted  # type: ignore[method-assign]
+    try:
+        for _ in range(3):
+            env.step(np.zeros(4, np.float32))
+    finally:
+        Sensors.read = read  # type: ignore[method-assign]
+    assert len(reads) == len(set(reads)) > 50  # one reading per control step
+    assert ctl.periods
+    env.close()
+
+
+def test_the_map_view_is_built_once_per_map() -> None:
+    """A new view only when the perceived map is a new one (once a period); its tracks are
+    computed once per view."""
+    env = gym.make("frog_env/FrogCrossFoothold-v0")
+    env.reset(seed=0, options={"layout": Layout(4.0, "mark", (Obstacle(1.9, 2.05, 0.1, 0.5),))})
+    ctl = env.unwrapped.controller
+    views = []
+    for _ in range(4):
+        env.step(np.zeros(4, np.float32))
+        view = ctl.map_view
+        assert view is not None and view.map is ctl.forbidden_map
+        assert view.planning is view.planning and view.clamped is view.clamped
+        views.append(view)
+    maps = [v.map for v in views]
+    for a, b in itertools.pairwise(views):
+        assert (a is b) == (a.map is b.map)
+    assert len({id(m) for m in maps}) > 1  # the map changed between periods
+    env.close()
+
+
+def test_the_cpg_holds_a_leg_before_lift_off_and_aligns_the_trot() -> None:
+    """The controller's CPG interventions keep each oscillator's radius: a held leg sits at
+    phi = pi - margin; the trot alignment puts LH on RF's state and LF, RH half a cycle
+    behind."""
+    cpg = GaitCPG(ControllerConfig().walk, gait="crawl", phase0=1.0)
+    r0 = np.hypot(cpg.state[:, 0], cpg.state[:, 1])
+    legs = np.array([True, False, True, False])
+    other = cpg.state[~legs].copy()
+    cpg.hold_before_lift_off(legs, HOLD_PHASE_MARGIN)
+    np.testing.assert_allclose(np.hypot(cpg.state[:, 0], cpg.state[:, 1]), r0)
+    np.testing.assert_allclose(cpg.phases()[legs], np.pi - HOLD_PHASE_MARGIN)
+    np.testing.assert_array_equal(cpg.state[~legs], other)
+    RF, LH, LF, RH = (C.LEG_INDEX[k] for k in ("RF", "LH", "LF", "RH"))
+    state = cpg.state.copy()
+    state[[LF, LH, RH], 1] = np.abs(state[[LF, LH, RH], 1]) + 0.1  # in stance
+    cpg.state = state
+    duty = ControllerConfig().trot.duty_factor
+    assert cpg.align_trot(duty)
+    np.testing.assert_array_equal(cpg.state[LH], cpg.state[RF])
+    assert cpg.phases()[LF] == pytest.approx(cpg.phases()[RH])
+    assert cpg.in_stance()[[LF, RH]].all()
+    state = cpg.state.copy()
+    state[LF, 1] = -0.1  # LF swings: no alignment
+    cpg.state = state
+    assert not cpg.align_trot(duty)
+    np.testing.assert_array_equal(cpg.state, state)
+
+
+def test_commit_without_a_residual_is_a_zero_residual() -> None:
+    """``commit(data)`` (what ``command`` does) and ``commit(data, zeros)`` use the planner's
+    steps unchanged; a residual is added to them."""
+    env = gym.make("frog_env/FrogCrossFoothold-v0")
+    env.reset(seed=0, options={"layout": Layout(3.0, "mark", ())})
+    u = env.unwrapped
+    ctl = u.controller
+    env.step(np.zeros(4, np.float32))
+    assert ctl.new_period and ctl.plan is not None
+    steps = np.asarray(ctl.plan.steps)
+    state = [ctl.planner.count, len(ctl.periods)]
+    np.testing.assert_array_equal(ctl.commit(u.data), steps)
+    np.testing.assert_array_equal(ctl.commit(u.data, np.zeros(4)), steps)
+    np.testing.assert_allclose(ctl.commit(u.data, np.full(4, 0.01)), steps + 0.01)
+    assert [ctl.planner.count, len(ctl.periods)] == [state[0] + 3, state[1] + 3]
+    env.close()

@@ -1,0 +1,140 @@
+"""Per control step: joint targets (eq. 5 + the knee) and actuator commands (PD + ID).
+
+The CPG state and the amplitudes give each joint's target now and one control step ahead;
+their central differences are the desired velocity and acceleration, which the inverse
+dynamics (``frog_env.control``, the paper's section II-C) turns into feed-forward torques
+folded into the PD command. After a stop the legs are held where they stand.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from frog_env import constants as C
+from frog_env import robot
+from frog_env.amplitude import Amplitudes
+from frog_env.control import InverseDynamics, actuator_command
+from frog_env.cpg import normalised
+from frog_env.joint_targets import joint_targets, joints_from_leg, leg_angles
+
+from .config import ControllerConfig
+from .oscillator import GaitCPG
+from .sensors import Sensors
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+
+class Actuation:
+    """Target history, the amplitude residual and the hold pose of the actuation stage."""
+
+    def __init__(
+        self, model: mujoco.MjModel, ids: robot.RobotIds, cfg: ControllerConfig, dt: float
+    ) -> None:
+        self.ids, self.cfg, self.dt = ids, cfg, dt
+        self.id_model = InverseDynamics(model, ids)
+        self.reset()
+
+    def reset(self) -> None:
+        """Start of an episode."""
+        self.last_q_des = np.asarray(C.NOMINAL_QPOS_JOINTS, dtype=np.float64).copy()
+        """The joint targets (rad) of the last command."""
+        self.hold_angle = np.zeros(C.N_LEGS)
+        """Leg angles (rad) held after the halt."""
+        self.amplitude_residual = np.zeros((C.N_LEGS, 2))
+        """(theta+, theta-) residual (rad) per leg added before the joint targets (the
+        action of ``FrogCrossAmplitude-v0``)."""
+        self.amplitude_floored = False
+        """Whether the last residual drove an amplitude below 0 (floored there)."""
+        self._q_prev: FloatArray | None = None
+
+    def used_amplitudes(self, amps: Amplitudes) -> Amplitudes:
+        """``amps`` plus :attr:`amplitude_residual`, floored at 0."""
+        res = self.amplitude_residual
+        if not res.any():
+            self.amplitude_floored = False
+            return amps
+        tp = amps.theta_plus + res[:, 0]
+        tm = amps.theta_minus + res[:, 1]
+        self.amplitude_floored = bool(np.any(tp < 0) or np.any(tm < 0))
+        return Amplitudes(np.maximum(tp, 0.0), np.maximum(tm, 0.0), amps.u, amps.clipped)
+
+    def targets(
+        self,
+        state: FloatArray,
+        amps: Amplitudes,
+        t: float,
+        stance_angle: FloatArray | None,
+        extension: FloatArray,
+    ) -> FloatArray:
+        """Joint targets (rad) for CPG ``state`` at controller time ``t`` (s): the knee lift
+        fades in over ``start_ramp``; ``stance_angle`` overrides the velocity-stance legs."""
+        cfg = self.cfg
+        scale = 1.0 if cfg.start_ramp <= 0 else min(1.0, t / cfg.start_ramp)
+        return joint_targets(
+            normalised(state),
+            self.used_amplitudes(amps),
+            cfg.amplitude,
+            cfg.joints,
+            scale,
+            stance_angle,
+            extension if extension.any() else None,
+        )
+
+    def command(
+        self,
+        cpg: GaitCPG,
+        amps: Amplitudes,
+        t: float,
+        stance_angles: tuple[FloatArray | None, FloatArray | None],
+        extension: FloatArray,
+        deferred: BoolArray,
+        quiet: bool,
+        sensors: Sensors,
+    ) -> FloatArray:
+        """Actuator commands (ctrl, 8): targets now and one step ahead (``stance_angles``:
+        velocity-stance angles now and ahead), and the inverse dynamics with the stance
+        sub-model for the loaded stance legs.
+
+        A leg waiting at lift-off (``deferred`` by the gates), or with ``quiet`` (lift-offs
+        gated: ``quiet_gated_lift_off``) reaching it in the look-ahead, is kept at its state
+        in the look-ahead: the swing's velocity and acceleration feed-forward would kick off
+        a foot that may have to stay on the ground."""
+        q_des = self.targets(cpg.state, amps, t, stance_angles[0], extension)
+        ahead = cpg.peek(self.dt)
+        waiting = deferred
+        if quiet:
+            waiting = waiting | (cpg.in_stance() & (ahead[:, 1] < 0.0))
+        if waiting.any():
+            ahead = np.where(waiting[:, None], cpg.state, ahead)
+        q_next = self.targets(ahead, amps, t, stance_angles[1], extension)
+        q_prev = q_des if self._q_prev is None else self._q_prev
+        qd_des = (q_next - q_prev) / (2 * self.dt)
+        qdd_des = (q_next - 2 * q_des + q_prev) / (self.dt * self.dt)
+        self._q_prev = q_des
+        stance = cpg.in_stance() & sensors.loaded
+        tau = (
+            self.id_model.torques(sensors.data, qdd_des, stance)
+            if self.cfg.control.feedforward
+            else np.zeros(8)
+        )
+        self.last_q_des = q_des
+        return actuator_command(q_des, qd_des, tau, self.ids, self.cfg.control)
+
+    def halt(self) -> None:
+        """The robot has halted: hold each leg at the angle it is commanded at now."""
+        self.hold_angle = leg_angles(self.last_q_des)
+
+    def hold(self, sensors: Sensors) -> FloatArray:
+        """After a stop: hold each leg at :attr:`hold_angle`, at the stance knee, with
+        gravity feed-forward. The feet stay where they stand: holding the legs vertical left
+        a loaded foot behind its hip under a large PD error, and the moment it unloaded the
+        leg snapped forward into the strip the robot had stopped for
+        (docs/paper-mapping.md, "Stopping")."""
+        knee = np.full(C.N_LEGS, self.cfg.joints.knee_stance)
+        q_des = joints_from_leg(self.hold_angle, knee)
+        tau = self.id_model.torques(sensors.data, np.zeros(8), np.ones(C.N_LEGS, dtype=bool))
+        self.last_q_des = q_des
+        return actuator_command(q_des, np.zeros(8), tau, self.ids, self.cfg.control)

@@ -1,0 +1,80 @@
+"""The perceived forbidden map as the controller queries it, built once per map.
+
+The planner (Algorithm 1) avoids each track's forbidden intervals inflated by its margin
+(``planner.planning_intervals``); the controller's swing and stance rules ask the same
+intervals where a foot may land or be commanded. A :class:`MapView` computes them for one
+:class:`~frog_env.perception.ForbiddenMap` the first time they are asked and keeps them for
+as long as that map is the perceived one (a new map comes once per gait period).
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import NDArray
+
+from frog_env import constants as C
+from frog_env import intervals
+from frog_env.perception import ForbiddenMap
+from frog_env.planner import PlannerConfig, planning_intervals
+
+FloatArray = NDArray[np.float64]
+
+
+class MapView:
+    """Per-track queries of one forbidden map, in world x (m); ``leg`` picks its track."""
+
+    def __init__(self, fmap: ForbiddenMap, planner: PlannerConfig, zone_clamp: float) -> None:
+        self.map = fmap
+        self.planner = planner
+        self.zone_clamp = zone_clamp
+
+    @cached_property
+    def planning(self) -> tuple[FloatArray, ...]:
+        """Each track as the planner avoids it (``planner.planning_intervals``: inflated by
+        its margin, squeezed where that alone would stop it)."""
+        return tuple(planning_intervals(t, self.planner) for t in self.map.tracks)
+
+    @cached_property
+    def clamped(self) -> tuple[FloatArray, ...]:
+        """Each track inflated by ``zone_clamp`` (where an anchored stance foot is never
+        commanded)."""
+        return tuple(intervals.inflate(t, self.zone_clamp) for t in self.map.tracks)
+
+    def meets(self, leg: int, lo: float, hi: float) -> bool:
+        """Whether a planning interval of ``leg``'s track overlaps the open stretch (lo, hi)."""
+        track = self.planning[C.LEG_TRACK[leg]]
+        return bool(np.any((track[:, 0] < hi) & (track[:, 1] > lo)))
+
+    def near_edge(self, leg: int, x: float) -> float | None:
+        """Near (rear) edge of the planning interval of ``leg``'s track that holds ``x``;
+        None if ``x`` is free."""
+        track = self.planning[C.LEG_TRACK[leg]]
+        k = intervals.covering(track, x)
+        return None if k < 0 else float(track[k, 0])
+
+    def stop_target(self, leg: int, hip_td: float) -> float:
+        """Where a stop sets ``leg``'s foot down: under its hip at touchdown ``hip_td``, or
+        ``planner.edge_clearance`` behind the planning interval that point lies in."""
+        edge = self.near_edge(leg, hip_td)
+        return hip_td if edge is None else edge - self.planner.edge_clearance
+
+    def crosses_back(self, leg: int, target: float, foot: float) -> bool:
+        """Whether moving ``leg``'s foot back from ``foot`` to ``target`` passes over a
+        planning interval of its track."""
+        return target < foot and self.meets(leg, target, foot)
+
+    def keep_out(self, leg: int, anchor: float, command: float) -> float | None:
+        """The edge of the ``zone_clamp`` interval holding ``command`` on ``anchor``'s side,
+        or None if ``command`` is free or ``anchor`` lies inside that interval."""
+        track = self.clamped[C.LEG_TRACK[leg]]
+        k = intervals.covering(track, command)
+        if k < 0:
+            return None
+        lo, hi = (float(v) for v in track[k])
+        if anchor <= lo:
+            return lo
+        if anchor >= hi:
+            return hi
+        return None

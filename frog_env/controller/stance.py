@@ -1,0 +1,230 @@
+"""Per control step: the stance legs' backward amplitudes theta-_i (eq. 6) and leg angles.
+
+At touchdown each leg takes its theta-_i. In the paper's planned stance it is the period's
+eq. 6 value and the stance follows the CPG phase. In the velocity stance (extension, walk
+periods by default) the sweep is computed each control step instead: one trunk reference
+``x_des`` advances at the commanded trunk speed (kept within ``anchor_lead`` /
+``anchor_lag`` of the measured trunk), and each stance foot's leg angle is the one that puts
+the foot at the world x where it first touched the ground (its anchor) with the hip at the
+reference. All stance legs then agree on where the trunk should be (no internal forces that
+rock the trunk onto a diagonal), and a foot that loses load stays over its anchor instead of
+drifting with the trunk; theta-_i is where the sweep has got to when the leg lifts off
+(eq. 6's k_H is the integral of the commanded speed over the stance).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from frog_env import constants as C
+
+from .config import ControllerConfig
+from .map_view import MapView
+from .oscillator import GaitCPG
+from .sensors import Sensors
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+GROUND_SEEK_HEIGHT = 0.003
+"""A stance foot more than this (m) above the ground is hanging (ground seeking)."""
+
+
+class StanceSweep:
+    """theta-_i of each leg, and the velocity stance's angles, anchors and leg lengthening."""
+
+    def __init__(self, cfg: ControllerConfig, dt: float) -> None:
+        self.cfg, self.dt = cfg, dt
+        self.theta_minus = np.zeros(C.N_LEGS)
+        """Backward amplitude theta-_i (rad) of each leg's current or last stance."""
+        self.velocity = np.zeros(C.N_LEGS, dtype=bool)
+        """Legs whose current stance follows the commanded trunk speed (set at touchdown or
+        at a switch into a velocity-stance period; kept until lift-off)."""
+        self.angle = np.zeros(C.N_LEGS)
+        """Leg angle (rad) of each velocity-stance leg."""
+        self.anchor = np.zeros(C.N_LEGS)
+        """World x (m) where each velocity-stance foot first touched the ground."""
+        self.extension = np.zeros(C.N_LEGS)
+        """Leg lengthening (m) of the ground seeking (``ground_seek``)."""
+        self.x_des = 0.0
+        """Trunk reference (m) of the anchored sweep."""
+        self.clip_events = 0
+        """Control steps x legs whose sweep hit ``max_amplitude``."""
+        self._had_contact = np.zeros(C.N_LEGS, dtype=bool)
+        self._anchored = np.zeros(C.N_LEGS, dtype=bool)
+        self._pending = np.zeros(C.N_LEGS, dtype=bool)
+        self._steer_acc = np.zeros(C.N_LEGS)
+
+    # ---- phase events ---------------------------------------------------------------------
+    def start(
+        self,
+        leg: int,
+        sensors: Sensors,
+        view: MapView | None,
+        velocity_period: bool,
+        landing: float,
+        planned_theta_minus: float,
+    ) -> None:
+        """Touchdown of ``leg``: its theta-_i (eq. 6).
+
+        Planned stance: the period's eq. 6 value ``planned_theta_minus``. Velocity stance
+        (``velocity_period``, or a trot foot still in the air near a zone: ``hold_landing_trot``,
+        which reads the map and so not in "blind" mode): the sweep starts from the angle of
+        the ``landing`` (m ahead of the hip) this swing commanded."""
+        cfg = self.cfg
+        tm = self.theta_minus.copy()
+        airborne = (
+            cfg.hold_landing_trot
+            and cfg.mode == "planner"
+            and bool(sensors.forces[leg] <= C.CONTACT_THRESHOLD)
+            and self._zone_ahead(leg, sensors, view, cfg.hold_landing_reach)
+        )
+        self.velocity[leg] = velocity_period or airborne
+        if not self.velocity[leg]:
+            tm[leg] = planned_theta_minus
+        else:
+            L = cfg.amplitude.leg_length
+            self.angle[leg] = float(np.arcsin(np.clip(landing / L, -1.0, 1.0)))
+        self.theta_minus = tm
+
+    @staticmethod
+    def _zone_ahead(leg: int, sensors: Sensors, view: MapView | None, reach: float) -> bool:
+        """Whether a planning interval of ``leg``'s track meets the stretch from its foot to
+        ``reach`` (m) ahead of it."""
+        if view is None:
+            return False
+        x = float(sensors.feet_x[leg])
+        return view.meets(leg, x, x + reach)
+
+    def follow_from(self, legs: BoolArray, angles: FloatArray) -> None:
+        """``legs`` (in stance) switch to the velocity sweep from leg ``angles`` (rad): the
+        ones they are commanded at now, so no target jumps."""
+        self.angle = np.where(legs, angles, self.angle)
+        self.velocity |= legs
+
+    def hold_leg(self, leg: int, angle: float) -> None:
+        """``leg`` waits in a velocity stance at leg ``angle`` (rad)."""
+        self.angle[leg] = angle
+        self.velocity[leg] = True
+
+    def release(self, leg: int) -> None:
+        """``leg`` leaves the velocity stance (it lifts off)."""
+        self.velocity[leg] = False
+
+    # ---- per control step -----------------------------------------------------------------
+    def brake(self, cpg: GaitCPG, lifting: int | None) -> float:
+        """Factor in [0, 1] on the commanded trunk speed (``stance_brake``): it fades to 0 as
+        the most swept-back velocity-stance leg (except ``lifting``, about to lift off: the
+        trunk may come over it) comes within ``stance_brake`` of the amplitude bound."""
+        cfg = self.cfg
+        sweeping = self.velocity & cpg.in_stance()
+        if lifting is not None:
+            sweeping[lifting] = False
+        if not sweeping.any():
+            return 1.0
+        room = float(np.min(self.angle[sweeping])) + cfg.amplitude.max_amplitude
+        return float(np.clip(room / cfg.stance_brake, 0.0, 1.0))
+
+    def seek_ground(self, sensors: Sensors) -> None:
+        """Extension: a foot that should carry load (velocity stance) but hangs in the air
+        lengthens its leg until it touches; loaded feet and swings relax back.
+
+        Four stiff position-controlled legs are a four-legged table: a 2 deg pitch or roll
+        lifts one foot by 2-3 cm and the trunk rests on the other three, or on a diagonal.
+        In a statically supported walk the foot left hanging is exactly the one the next
+        lift-off needs on the ground (``SequencerConfig``'s support check).
+        """
+        cfg = self.cfg
+        if not cfg.ground_seek:
+            return
+        z = sensors.feet[:, 2] - C.FOOT_RADIUS
+        seeking = (self._anchored | self._pending) & ~sensors.loaded & (z > GROUND_SEEK_HEIGHT)
+        rate = np.where(seeking, cfg.seek_rate, -cfg.seek_relax_rate)
+        ext = self.extension + rate * self.dt
+        self.extension = np.clip(ext, 0.0, cfg.max_extension)
+
+    def sweep(
+        self,
+        cpg: GaitCPG,
+        sensors: Sensors,
+        view: MapView | None,
+        steer: FloatArray,
+        v_cmd: float,
+        stopping: bool,
+    ) -> None:
+        """The velocity stance's leg angles and theta-_i for this control step (module doc),
+        with the heading correction ``steer`` (m per stance) added to the hip travel."""
+        if not self.velocity.any():
+            self.x_des = sensors.trunk_x
+            self._anchored[:] = False
+            self._pending[:] = False
+            return
+        cfg = self.cfg
+        L = cfg.amplitude.leg_length
+        in_stance = cpg.in_stance()
+        self.velocity &= in_stance
+        self._had_contact = (self._had_contact | sensors.loaded) & in_stance
+        # Before its first contact the foot keeps its landing angle (it comes down where the
+        # swing put it); after that it sweeps even when briefly unloaded, so a foot that
+        # bounces stays where it is on the ground instead of travelling with the trunk.
+        stance = in_stance & self.velocity & self._had_contact
+        # A foot whose swing has ended but that has not touched yet (the trunk is high or
+        # pitched) holds its world x instead of its leg angle (``hold_landing``): with the
+        # angle it travels with the trunk and comes down ahead of its foothold.
+        pending = in_stance & self.velocity & ~self._had_contact
+        if not cfg.hold_landing:
+            pending[:] = False
+        t_stance = np.pi / cpg.cfg.omega_stance
+        rate = 0.0 if stopping else steer / t_stance
+        lim = np.sin(cfg.amplitude.max_amplitude)
+        hips = sensors.hips_x
+        held = stance | pending
+        new = (stance & ~self._anchored) | (pending & ~self._pending)
+        self.anchor = np.where(new, sensors.feet_x, self.anchor)
+        self._anchored = stance.copy()
+        self._pending = pending
+        self._steer_acc = np.where(stance, self._steer_acc + rate * self.dt, 0.0)
+        x = sensors.trunk_x
+        lag = cfg.stop_anchor_lag if stopping else cfg.anchor_lag
+        self.x_des = float(
+            np.clip(self.x_des + max(v_cmd, 0.0) * self.dt, x - lag, x + cfg.anchor_lead)
+        )
+        hip_des = hips + (self.x_des - x) + self._steer_acc
+        # A pending foot bears nothing: it is placed over its anchor from the measured hip.
+        hip_at = np.where(pending, hips, hip_des)
+        offset = np.where(held, self.anchor - hip_at, L * np.sin(self.angle))
+        offset = self.keep_out_of_zones(held, offset, hips, view)
+        hit = held & (offset / L < -lim)
+        self.clip_events += int(np.count_nonzero(hit))
+        angle = np.arcsin(np.clip(offset / L, -lim, lim))
+        self.angle = np.where(held, angle, self.angle)
+        self.theta_minus = np.where(held, -self.angle, self.theta_minus)
+
+    def keep_out_of_zones(
+        self, held: BoolArray, offset: FloatArray, hips: FloatArray, view: MapView | None
+    ) -> FloatArray:
+        """Extension (``zone_clamp``): hold each anchored stance foot's commanded world x
+        (measured hip + ``offset``) out of the forbidden intervals of its track, inflated by
+        ``zone_clamp``, on its anchor's side. A loaded foot does not move (the command only
+        changes its force), but a foot that loses load goes where it is commanded, up to
+        ``anchor_lag`` ahead of its anchor, and a foot planned at an edge touched down again
+        inside the zone. A foot anchored inside a zone is left alone."""
+        if self.cfg.zone_clamp <= 0.0 or view is None:
+            return offset
+        out = offset.copy()
+        for i in np.nonzero(held)[0]:
+            edge = view.keep_out(int(i), float(self.anchor[i]), float(hips[i] + offset[i]))
+            if edge is not None:
+                out[i] = edge - hips[i]
+        return out
+
+    def angles(self, v_cmd: float, ahead: bool) -> FloatArray | None:
+        """Velocity-stance leg angles (rad, NaN for the other legs) now, or one control step
+        later at ``v_cmd`` (``ahead``, for the feed-forward); None if no leg is in it."""
+        if not self.velocity.any():
+            return None
+        if not ahead:
+            return np.where(self.velocity, self.angle, np.nan)
+        L = self.cfg.amplitude.leg_length
+        nxt = np.sin(self.angle) - max(v_cmd, 0.0) * self.dt / L
+        return np.where(self.velocity, np.arcsin(np.clip(nxt, -1.0, 1.0)), np.nan)
