@@ -643,15 +643,307 @@ def build_policy(config: PolicyConfig, state: Mapping[str, Any], weights_path: P
     return policy
 
 
+# --------------------------------------------------------------------------- rl-zoo3 runs
+
+
+ZOO_ARGS: Final = "args.yml"
+ZOO_CONFIG: Final = "config.yml"
+ZOO_BEST: Final = "best_model.zip"
+ZOO_ALGOS: Final = ("ppo",)
+"""rl-zoo3 algorithms whose model this module loads (SB3 PPO, an ``ActorCriticPolicy``)."""
+ZOO_WRAPPER_KEYS: Final = ("env_wrapper", "vec_env_wrapper", "frame_stack")
+"""``config.yml`` keys that change what the policy observes: refused, not reproduced."""
+YAML_ORDERED_DICT: Final = "tag:yaml.org,2002:python/object/apply:collections.OrderedDict"
+YAML_TUPLE: Final = "tag:yaml.org,2002:python/tuple"
+"""The only python tags read (as plain data) in rl-zoo3's yml files: ``yaml.dump`` writes
+``args.yml`` and ``config.yml`` as OrderedDicts, and tuple values as python tuples."""
+
+
+@dataclass(frozen=True)
+class ZooModel:
+    """One model of an rl-zoo3 run folder, as ``rl_zoo3.train`` lays it out.
+
+    ``run``: ``logs/<algo>/<env_name>_<n>/``; ``env_name``: the env id with ``/`` as ``-``,
+    the name of the params folder ``run/<env_name>/`` (``args.yml``, ``config.yml``,
+    ``vecnormalize.pkl``); ``zip_path``: the final ``run/<env_name>.zip``, ``best_model.zip``
+    or a checkpoint ``rl_model_<k>_steps.zip``, all acting with the params folder's statistics
+    (as ``rl_zoo3.enjoy`` does). The safe form of the final model goes into ``run``, that of
+    any other into ``run/<zip stem>/``.
+    """
+
+    run: Path
+    env_name: str
+    zip_path: Path
+
+    @property
+    def params(self) -> Path:
+        return self.run / self.env_name
+
+    @property
+    def vecnormalize(self) -> Path:
+        return self.params / SB3_VECNORMALIZE
+
+    @property
+    def is_final(self) -> bool:
+        return self.zip_path.stem == self.env_name
+
+    @property
+    def safe_folder(self) -> Path:
+        return self.run if self.is_final else self.run / self.zip_path.stem
+
+    @property
+    def label(self) -> str:
+        return self.run.name if self.is_final else f"{self.run.name}/{self.zip_path.stem}"
+
+
+@dataclass(frozen=True)
+class ZooConfig:
+    """What the training env of an rl-zoo3 run was, from its ``args.yml`` and ``config.yml``."""
+
+    algo: str
+    env_id: str
+    env_kwargs: Mapping[str, Any]
+    normalize: bool
+
+
+class _YamlRefused(Exception):
+    """A YAML node the zoo reader will not construct (a python tag, a bad OrderedDict)."""
+
+    def __init__(self, node: Any, what: str) -> None:
+        super().__init__(f"{what} at line {node.start_mark.line + 1}")
+
+
+def _yaml_loader() -> type:
+    """``yaml.SafeLoader`` plus rl-zoo3's OrderedDict and tuple tags, built as plain data
+    (nothing is imported or called); any other tag raises :class:`_YamlRefused`."""
+    import yaml
+
+    class ZooLoader(yaml.SafeLoader):
+        pass
+
+    def ordered_dict(loader: Any, node: Any) -> dict[Any, Any]:
+        args = loader.construct_sequence(node, deep=True) if node.id == "sequence" else None
+        pairs = args[0] if isinstance(args, list) and len(args) == 1 else None
+        ok = isinstance(pairs, list) and all(isinstance(p, list) and len(p) == 2 for p in pairs)
+        if not ok:
+            raise _YamlRefused(node, f"tag {node.tag!r} not holding a list of [key, value] pairs")
+        keys = [p[0] for p in pairs]
+        if len(set(map(repr, keys))) != len(keys):
+            raise _YamlRefused(node, f"tag {node.tag!r} with a repeated key")
+        return dict(pairs)
+
+    def as_tuple(loader: Any, node: Any) -> tuple[Any, ...]:
+        return tuple(loader.construct_sequence(node, deep=True))
+
+    def refuse(loader: Any, node: Any) -> None:
+        raise _YamlRefused(node, f"refused the tag {node.tag!r} (only plain data is read)")
+
+    ZooLoader.add_constructor(YAML_ORDERED_DICT, ordered_dict)
+    ZooLoader.add_constructor(YAML_TUPLE, as_tuple)
+    ZooLoader.add_constructor(None, refuse)
+    return ZooLoader
+
+
+def read_zoo_yaml(path: str | Path) -> dict[str, Any]:
+    """An rl-zoo3 ``args.yml``/``config.yml`` as a dict, read without running anything.
+
+    ``yaml.safe_load`` semantics, plus the two tags ``yaml.dump`` writes for plain data
+    (``OrderedDict`` -> dict, tuple); any other tag (``!!python/object``, ``!!python/name``,
+    ...) is a ModelFileError naming the file, the tag and its line.
+    """
+    path = Path(path)
+    try:
+        import yaml
+    except ImportError as err:
+        raise ModelFileError(f"{path}: reading it needs PyYAML (the zoo extra)") from err
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ModelFileError(f"{path}: unreadable ({type(err).__name__}: {err})") from err
+    try:
+        doc = yaml.load(text, Loader=_yaml_loader())  # a SafeLoader subclass
+    except _YamlRefused as err:
+        raise ModelFileError(f"{path}: {err}") from None
+    except yaml.YAMLError as err:
+        raise ModelFileError(f"{path}: not valid YAML ({' '.join(str(err).split())})") from None
+    _require(isinstance(doc, dict), path, f"holds a {type(doc).__name__}, not a mapping")
+    return doc
+
+
+def zoo_params_folder(folder: Path) -> Path | None:
+    """``folder/<env_name>/`` if ``folder`` is an rl-zoo3 run (a subfolder holding
+    ``args.yml``), else None; ModelFileError if several subfolders hold one."""
+    if not folder.is_dir():
+        return None
+    found = sorted(p for p in folder.iterdir() if p.is_dir() and (p / ZOO_ARGS).is_file())
+    if len(found) > 1:
+        names = ", ".join(p.name for p in found)
+        raise ModelFileError(f"{folder}: several rl-zoo3 params folders ({names}), expected one")
+    return found[0] if found else None
+
+
+def find_zoo_model(path: str | Path) -> ZooModel | None:
+    """The rl-zoo3 model ``path`` names, or None if it is not in an rl-zoo3 run.
+
+    Accepted: the run folder (its final model), its params folder, a model zip of the run,
+    and the safe form a conversion wrote (``run/best_model/`` or its ``policy.json``).
+    """
+    path = Path(path)
+    if path.name == POLICY_JSON and path.is_file():
+        return find_zoo_model(path.parent)
+    if path.is_dir():
+        params = zoo_params_folder(path)
+        if params is not None:
+            return ZooModel(path, params.name, path / f"{params.name}.zip")
+        params = zoo_params_folder(path.parent)
+        if params is None:
+            return None
+        if path.resolve() == params.resolve():
+            return ZooModel(path.parent, params.name, path.parent / f"{params.name}.zip")
+        zip_path = path.parent / f"{path.name}.zip"
+        return ZooModel(path.parent, params.name, zip_path) if zip_path.is_file() else None
+    if path.suffix == ".zip":
+        params = zoo_params_folder(path.parent)
+        if params is not None:
+            return ZooModel(path.parent, params.name, path)
+    return None
+
+
+def zoo_models(run: Path) -> list[ZooModel]:
+    """The models ``rl_zoo3.train`` saved in ``run``: final, ``best_model.zip``, checkpoints."""
+    params = zoo_params_folder(run)
+    if params is None:
+        return []
+    names = [f"{params.name}.zip", ZOO_BEST]
+    names += sorted(p.name for p in run.glob("rl_model_*_steps.zip"))
+    return [ZooModel(run, params.name, run / n) for n in names if (run / n).is_file()]
+
+
+def _env_name(env_id: str) -> str:
+    """rl-zoo3's folder name of ``env_id`` (``huggingface_sb3.EnvironmentName``)."""
+    name = env_id.replace("/", "-")
+    return name.split(":")[1] if name.count(":") == 1 else name
+
+
+def read_zoo_config(model: ZooModel) -> ZooConfig:
+    """The training env of ``model``'s run, as ``rl_zoo3.train`` made it.
+
+    ``args.yml``: ``algo`` (must be ppo) and ``env`` (the gym id); ``config.yml``:
+    ``normalize`` (true, or a string/dict of VecNormalize kwargs, both meaning normalised)
+    and ``env_kwargs``; without that key, ``args.yml``'s ``env_kwargs`` (the command line's).
+    Wrapped observations (``env_wrapper``, ``vec_env_wrapper``, ``frame_stack``) are refused.
+    """
+    args_path, cfg_path = model.params / ZOO_ARGS, model.params / ZOO_CONFIG
+    args = read_zoo_yaml(args_path)
+    if not cfg_path.is_file():
+        raise ModelFileError(f"{cfg_path}: missing (rl_zoo3.train writes it beside {ZOO_ARGS})")
+    cfg = read_zoo_yaml(cfg_path)
+    algo = args.get("algo")
+    _require(algo in ZOO_ALGOS, args_path, f"algo {algo!r} is not one of {', '.join(ZOO_ALGOS)}")
+    env_id = args.get("env")
+    _require(
+        isinstance(env_id, str) and bool(env_id),
+        args_path,
+        f"'env' (the gym id the run trained on) is missing or not a string: {env_id!r}",
+    )
+    _require(
+        _env_name(env_id) == model.env_name,
+        args_path,
+        f"env {env_id!r} is not the env of the run's folder {model.params.name!r}",
+    )
+    for key in ZOO_WRAPPER_KEYS:
+        _require(
+            cfg.get(key) is None,
+            cfg_path,
+            f"{key}={cfg.get(key)!r}: the policy saw wrapped observations, which the benchmark's "
+            f"evaluation does not reproduce",
+        )
+    env_kwargs = cfg["env_kwargs"] if "env_kwargs" in cfg else args.get("env_kwargs")
+    env_kwargs = {} if env_kwargs is None else env_kwargs
+    where = cfg_path if "env_kwargs" in cfg else args_path
+    ok = isinstance(env_kwargs, dict) and all(isinstance(k, str) for k in env_kwargs)
+    _require(ok, where, f"env_kwargs {env_kwargs!r} is not a mapping of names to values")
+    normalize = cfg.get("normalize", False)
+    _require(
+        isinstance(normalize, bool | str | dict),
+        cfg_path,
+        f"normalize {normalize!r} is not true/false, a string or a mapping",
+    )
+    return ZooConfig(str(algo), env_id, dict(env_kwargs), normalize is not False)
+
+
+def zoo_run_config(model: ZooModel, config: ZooConfig) -> dict[str, Any]:
+    """The ``config.json`` of ``model``'s safe form: what :func:`baselines.policies.load_sb3`
+    reads (``env_id``, ``env_kwargs``, ``normalize``), its label and where it came from."""
+    return {
+        "env_id": config.env_id,
+        "env_kwargs": dict(config.env_kwargs),
+        "normalize": config.normalize,
+        "name": model.label,
+        "rl_zoo3": {
+            "algo": config.algo,
+            "model": model.zip_path.name,
+            "params": model.env_name,
+        },
+    }
+
+
+def load_trusted_sb3(zip_path: Path, vn_path: Path | None) -> tuple[Any, Any | None]:
+    """SB3's PPO ``model.zip`` and, if ``vn_path``, its pickled VecNormalize. UNPICKLES
+    both: only for files the caller trusts (``--trust-pickle``)."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    custom = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
+    try:
+        model = PPO.load(zip_path, device="cpu", custom_objects=custom)
+    except Exception as err:
+        raise ModelFileError(
+            f"{zip_path}: cannot load the SB3 PPO model ({type(err).__name__}: {err})"
+        ) from err
+    if vn_path is None:
+        return model, None
+    try:
+        with vn_path.open("rb") as fh:
+            vec_normalize = pickle.load(fh)  # trusted by the caller (--trust-pickle)
+    except Exception as err:
+        raise ModelFileError(
+            f"{vn_path}: cannot load the VecNormalize statistics ({type(err).__name__}: {err})"
+        ) from err
+    if not isinstance(vec_normalize, VecNormalize):
+        raise ModelFileError(
+            f"{vn_path}: holds a {type(vec_normalize).__name__}, not a VecNormalize"
+        )
+    return model, vec_normalize
+
+
+def convert_zoo_model(model: ZooModel, config: ZooConfig) -> list[Path]:
+    """Write the safe form of one rl-zoo3 model (``config.json`` first, ``policy.json``
+    last) into ``model.safe_folder``. UNPICKLES the zip and ``vecnormalize.pkl``."""
+    if config.normalize and not model.vecnormalize.is_file():
+        raise ModelFileError(
+            f"{model.vecnormalize}: missing (normalize in {model.params / ZOO_CONFIG})"
+        )
+    sb3_model, vec_normalize = load_trusted_sb3(
+        model.zip_path, model.vecnormalize if config.normalize else None
+    )
+    try:
+        text = json.dumps(zoo_run_config(model, config), indent=2, allow_nan=False) + "\n"
+    except (TypeError, ValueError) as err:
+        raise ModelFileError(
+            f"{model.params / ZOO_CONFIG}: env_kwargs not expressible as JSON ({err})"
+        ) from None
+    written = [atomic_write_text(model.safe_folder / "config.json", text)]
+    env_id = config.env_id
+    return written + export_policy(sb3_model, model.safe_folder, vec_normalize, env_id=env_id)
+
+
 # --------------------------------------------------------------------------- convert
 
 
 def convert_folder(folder: str | Path) -> list[Path]:
     """Export the safe files of the SB3 model in ``folder`` (``model.zip``, and
     ``vecnormalize.pkl`` if present). UNPICKLES both: only for a folder you trust."""
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
-
     folder = Path(folder)
     zip_path = folder / SB3_MODEL
     if not zip_path.is_file():
@@ -669,27 +961,8 @@ def convert_folder(folder: str | Path) -> list[Path]:
                 raise ModelFileError(
                     f"{folder / SB3_VECNORMALIZE}: missing (normalize=true in {cfg_path})"
                 )
-    custom = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
-    try:
-        model = PPO.load(zip_path, device="cpu", custom_objects=custom)
-    except Exception as err:
-        raise ModelFileError(
-            f"{zip_path}: cannot load the SB3 PPO model ({type(err).__name__}: {err})"
-        ) from err
-    vec_normalize = None
     vn_path = folder / SB3_VECNORMALIZE
-    if vn_path.is_file():
-        try:
-            with vn_path.open("rb") as fh:
-                vec_normalize = pickle.load(fh)  # trusted by the caller (--trust-pickle)
-        except Exception as err:
-            raise ModelFileError(
-                f"{vn_path}: cannot load the VecNormalize statistics ({type(err).__name__}: {err})"
-            ) from err
-        if not isinstance(vec_normalize, VecNormalize):
-            raise ModelFileError(
-                f"{vn_path}: holds a {type(vec_normalize).__name__}, not a VecNormalize"
-            )
+    model, vec_normalize = load_trusted_sb3(zip_path, vn_path if vn_path.is_file() else None)
     return export_policy(
         model, folder, vec_normalize, env_id=env_id if isinstance(env_id, str) else None
     )
@@ -709,7 +982,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
     conv = sub.add_parser("convert", help="write the safe files of a trusted run folder")
-    conv.add_argument("run_dir", type=Path, help="run folder (its best/ checkpoint too)")
+    conv.add_argument(
+        "run_dir",
+        type=Path,
+        help="run folder of train.ppo (its best/ checkpoint too) or of rl_zoo3.train "
+        "(logs/ppo/<env>_<n>: its final, best_model and checkpoint models)",
+    )
     conv.add_argument(
         "--trust-pickle",
         action="store_true",
@@ -717,6 +995,17 @@ def build_parser() -> argparse.ArgumentParser:
         "code they hold; pass it only for a folder you trust",
     )
     return parser
+
+
+def _convert_zoo_run(run_dir: Path, parser: argparse.ArgumentParser) -> None:
+    """Convert every model of an rl-zoo3 run (ModelFileError on the first that fails)."""
+    models = zoo_models(run_dir)
+    if not models:
+        parser.error(f"run_dir={str(run_dir)!r}: an rl-zoo3 run without a saved model (.zip)")
+    config = read_zoo_config(models[0])
+    for model in models:
+        written = convert_zoo_model(model, config)
+        print(f"{model.zip_path}: wrote {', '.join(str(p) for p in written)}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -730,6 +1019,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     if not run_dir.is_dir():
         parser.error(f"run_dir={str(run_dir)!r} is not a directory")
+    try:
+        zoo = zoo_params_folder(run_dir)
+        if zoo is not None:
+            _convert_zoo_run(run_dir, parser)
+            return 0
+    except ModelFileError as err:
+        parser.error(str(err))
     folders = model_folders(run_dir)
     if not folders:
         parser.error(f"run_dir={str(run_dir)!r}: no {SB3_MODEL} in it or its subfolders")

@@ -14,6 +14,9 @@ is reset with the episode's seed, and maps an observation to an action.
   :mod:`baselines.model_io` (``policy.json``, ``policy.pt`` and, if ``normalize`` is true,
   ``vecnormalize.npz``). Nothing is unpickled: SB3's own ``model.zip`` and
   ``vecnormalize.pkl`` alone are refused unless ``trust_pickle=True`` (see :func:`load_sb3`);
+* an rl-zoo3 run (``logs/ppo/<env>_<n>/`` of ``python -m rl_zoo3.train``), its final model
+  zip or ``best_model.zip``: env and normalisation from its ``args.yml``/``config.yml``
+  (plain data only), pickles refused likewise until ``model_io convert`` writes the safe form;
 * ``"package.module:ClassName"``: a user's policy class, constructed with no arguments.
 """
 
@@ -22,6 +25,7 @@ from __future__ import annotations
 import importlib
 import json
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final, Protocol, runtime_checkable
 
@@ -181,6 +185,25 @@ def _spaces_match(a: Any, b: Any) -> bool:
         return False
 
 
+@dataclass(frozen=True)
+class _RunFiles:
+    """Where one trained model's files are.
+
+    ``spec``: the path as given; ``safe``: the folder of ``config.json`` and the safe form
+    (``policy.json``, ``policy.pt``, ``vecnormalize.npz``); ``zip_path``/``pkl_path``: SB3's
+    pickles; ``convert``: the folder ``python -m baselines.model_io convert`` takes;
+    ``cfg_path``/``env_source``: the files ``normalize`` and ``env_id`` were read from.
+    """
+
+    spec: Path
+    safe: Path
+    zip_path: Path
+    pkl_path: Path
+    convert: Path
+    cfg_path: Path
+    env_source: Path
+
+
 def _model_folder(path: Path) -> tuple[Path, Path]:
     """``(folder, zip)`` of a model spec: a ``.zip``, a ``policy.json`` or a run folder."""
     if path.is_dir():
@@ -190,11 +213,28 @@ def _model_folder(path: Path) -> tuple[Path, Path]:
     return path.parent, path
 
 
-def _unsafe_refusal(pickle_path: Path, folder: Path, safe_name: str) -> PolicyLoadError:
+def _run_files(model_path: Path) -> _RunFiles:
+    """The files of a run folder of ``train.ppo`` (or of :func:`model_io.export_policy`)."""
+    folder, zip_path = _model_folder(model_path)
+    cfg_path = folder / RUN_CONFIG
+    pkl_path = folder / VECNORMALIZE
+    return _RunFiles(model_path, folder, zip_path, pkl_path, folder, cfg_path, cfg_path)
+
+
+def _zoo_files(model_path: Path, zoo: model_io.ZooModel, converted: bool) -> _RunFiles:
+    """The files of an rl-zoo3 model: its config from the safe folder's ``config.json`` once
+    converted, else from the zoo's ``config.yml`` (normalize) and ``args.yml`` (env id)."""
+    cfg_path = zoo.safe_folder / RUN_CONFIG if converted else zoo.params / model_io.ZOO_CONFIG
+    env_source = cfg_path if converted else zoo.params / model_io.ZOO_ARGS
+    safe, pkl = zoo.safe_folder, zoo.vecnormalize
+    return _RunFiles(model_path, safe, zoo.zip_path, pkl, zoo.run, cfg_path, env_source)
+
+
+def _unsafe_refusal(pickle_path: Path, files: _RunFiles, safe_name: str) -> PolicyLoadError:
     return PolicyLoadError(
-        f"{pickle_path}: only in SB3's pickle form (no {folder / safe_name}), and unpickling "
+        f"{pickle_path}: only in SB3's pickle form (no {files.safe / safe_name}), and unpickling "
         f"runs any code the file holds; convert a run you trust once with `python -m "
-        f"baselines.model_io convert {folder} --trust-pickle`, or pass --trust-pickle "
+        f"baselines.model_io convert {files.convert} --trust-pickle`, or pass --trust-pickle "
         f"(trust_pickle=True)"
     )
 
@@ -231,30 +271,65 @@ def _check_spaces(
 def load_sb3(path: str | Path, name: str | None = None, *, trust_pickle: bool = False) -> SB3Policy:
     """A trained SB3 policy from its run folder, without unpickling anything by default.
 
-    ``path``: the run's ``model.zip``, its ``policy.json`` or the folder. The folder's
-    ``config.json`` gives ``env_id``, ``env_kwargs`` and ``normalize``. The policy is rebuilt
-    from the safe form (:mod:`baselines.model_io`: ``policy.json``, ``policy.pt``,
-    ``vecnormalize.npz``); SB3's ``model.zip``, if there, must hold the same weights (its
-    ``policy.pth``, read with ``weights_only=True``). A model or statistics found only as a
-    pickle (a bare ``model.zip``, ``vecnormalize.pkl``) are refused unless ``trust_pickle``.
+    ``path``: the run's ``model.zip``, its ``policy.json`` or the folder; or an rl-zoo3 run
+    (:class:`baselines.model_io.ZooModel`: the run folder, a model zip in it, or the safe form
+    a conversion wrote). The folder's ``config.json`` (for an unconverted zoo run, its
+    ``args.yml`` and ``config.yml``, read as plain data) gives ``env_id``, ``env_kwargs`` and
+    ``normalize``. The policy is rebuilt from the safe form (:mod:`baselines.model_io`:
+    ``policy.json``, ``policy.pt``, ``vecnormalize.npz``); SB3's model zip, if there, must
+    hold the same weights (its ``policy.pth``, read with ``weights_only=True``). A model or
+    statistics found only as a pickle (a bare model zip, ``vecnormalize.pkl``) are refused
+    unless ``trust_pickle``.
 
     Refuses, with a :class:`PolicyLoadError` naming the file: a missing model, a corrupt or
-    unreadable file, a missing or bad ``config.json``, missing statistics when the run was
-    trained with normalisation, NaN or inf in a weight or statistic, and observation/action
-    spaces that differ from the env's.
+    unreadable file, a missing or bad ``config.json`` (or zoo yml), missing statistics when
+    the run was trained with normalisation, NaN or inf in a weight or statistic, and
+    observation/action spaces that differ from the env's.
     """
     if not isinstance(trust_pickle, bool):
         raise TypeError(f"trust_pickle must be True or False, got {trust_pickle!r}")
     model_path = Path(path)
     if not model_path.exists():
         raise PolicyLoadError(f"{model_path}: model file not found")
-    folder, zip_path = _model_folder(model_path)
-    cfg = _read_run_config(folder, model_path)
-    if (folder / model_io.POLICY_JSON).is_file():
-        return _load_safe(model_path, folder, zip_path, cfg, name, trust_pickle)
+    try:
+        zoo = model_io.find_zoo_model(model_path)
+    except model_io.ModelFileError as err:
+        raise PolicyLoadError(str(err)) from None
+    if zoo is not None:
+        return _load_zoo(model_path, zoo, name, trust_pickle)
+    files = _run_files(model_path)
+    if model_path.is_dir() and not (files.cfg_path.is_file() or files.zip_path.is_file()):
+        raise PolicyLoadError(
+            f"{model_path}: not a run folder (no {RUN_CONFIG} of train.ppo, no "
+            f"<env>/{model_io.ZOO_ARGS} of rl_zoo3.train)"
+        )
+    cfg = _read_run_config(files.safe, model_path)
+    if (files.safe / model_io.POLICY_JSON).is_file():
+        return _load_safe(files, cfg, name, trust_pickle)
     if not trust_pickle:
-        raise _unsafe_refusal(zip_path, folder, model_io.POLICY_JSON)
-    return _load_pickled(model_path, folder, zip_path, cfg, name)
+        raise _unsafe_refusal(files.zip_path, files, model_io.POLICY_JSON)
+    return _load_pickled(files, cfg, name)
+
+
+def _load_zoo(
+    model_path: Path, zoo: model_io.ZooModel, name: str | None, trust_pickle: bool
+) -> SB3Policy:
+    """An rl-zoo3 model: its safe form if converted, else its pickles under ``trust_pickle``."""
+    if (zoo.safe_folder / model_io.POLICY_JSON).is_file():
+        files = _zoo_files(model_path, zoo, converted=True)
+        return _load_safe(files, _read_run_config(zoo.safe_folder, model_path), name, trust_pickle)
+    if not zoo.zip_path.is_file():
+        raise PolicyLoadError(
+            f"{zoo.zip_path}: model file not found (rl_zoo3.train saves it when training ends)"
+        )
+    try:
+        cfg = model_io.zoo_run_config(zoo, model_io.read_zoo_config(zoo))
+    except model_io.ModelFileError as err:
+        raise PolicyLoadError(str(err)) from None
+    files = _zoo_files(model_path, zoo, converted=False)
+    if not trust_pickle:
+        raise _unsafe_refusal(files.zip_path, files, model_io.POLICY_JSON)
+    return _load_pickled(files, cfg, name)
 
 
 def _label(name: str | None, cfg: Mapping[str, Any], folder: Path, model_path: Path) -> str:
@@ -262,20 +337,16 @@ def _label(name: str | None, cfg: Mapping[str, Any], folder: Path, model_path: P
 
 
 def _load_safe(
-    model_path: Path,
-    folder: Path,
-    zip_path: Path,
-    cfg: Mapping[str, Any],
-    name: str | None,
-    trust_pickle: bool,
+    files: _RunFiles, cfg: Mapping[str, Any], name: str | None, trust_pickle: bool
 ) -> SB3Policy:
     """The safe form (no unpickling, except a ``vecnormalize.pkl`` under ``trust_pickle``)."""
     import torch
 
     env_id, env_kwargs = cfg["env_id"], dict(cfg.get("env_kwargs", {}))
-    cfg_path, json_path = folder / RUN_CONFIG, folder / model_io.POLICY_JSON
+    model_path, zip_path, folder = files.spec, files.zip_path, files.safe
+    cfg_path, json_path = files.cfg_path, folder / model_io.POLICY_JSON
     weights_path = folder / model_io.POLICY_WEIGHTS
-    npz_path, pkl_path = folder / model_io.VECNORMALIZE_NPZ, folder / VECNORMALIZE
+    npz_path, pkl_path = folder / model_io.VECNORMALIZE_NPZ, files.pkl_path
     try:
         pcfg = model_io.read_policy_config(json_path)
         if not cfg["normalize"] and pcfg.normalization is not None:
@@ -307,7 +378,7 @@ def _load_safe(
             if npz_path.is_file():
                 vecnorm = model_io.load_norm_stats(npz_path, pcfg.observation_space.shape)
             elif pkl_path.is_file() and not trust_pickle:
-                raise _unsafe_refusal(pkl_path, folder, model_io.VECNORMALIZE_NPZ)
+                raise _unsafe_refusal(pkl_path, files, model_io.VECNORMALIZE_NPZ)
             elif not pkl_path.is_file():
                 raise PolicyLoadError(
                     f"{npz_path}: missing; the model {model_path} was trained with "
@@ -316,7 +387,7 @@ def _load_safe(
                 )
     except model_io.ModelFileError as err:
         raise PolicyLoadError(str(err)) from err
-    env = _make_env(env_id, env_kwargs, cfg_path)
+    env = _make_env(env_id, env_kwargs, files.env_source)
     try:
         spaces = {"observation_space": policy.observation_space}
         spaces["action_space"] = policy.action_space
@@ -335,20 +406,18 @@ def _load_safe(
     return SB3Policy(policy, env_id, env_kwargs, vecnorm, name=label, spec=str(model_path))
 
 
-def _load_pickled(
-    model_path: Path, folder: Path, zip_path: Path, cfg: Mapping[str, Any], name: str | None
-) -> SB3Policy:
+def _load_pickled(files: _RunFiles, cfg: Mapping[str, Any], name: str | None) -> SB3Policy:
     """SB3's own files, unpickled: only under ``trust_pickle``."""
     from stable_baselines3 import PPO
 
     env_id, env_kwargs = cfg["env_id"], dict(cfg.get("env_kwargs", {}))
-    cfg_path, vn_path = folder / RUN_CONFIG, folder / VECNORMALIZE
+    model_path, zip_path, vn_path = files.spec, files.zip_path, files.pkl_path
     if not zip_path.is_file():
         raise PolicyLoadError(f"{zip_path}: model file not found")
     if cfg["normalize"] and not vn_path.is_file():
         raise PolicyLoadError(
             f"{vn_path}: missing; the model {model_path} was trained with VecNormalize "
-            f"(normalize=true in {cfg_path}) and cannot run without its statistics"
+            f"(normalize=true in {files.cfg_path}) and cannot run without its statistics"
         )
     # Schedules are not needed to act, and may not unpickle across versions.
     custom = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
@@ -362,15 +431,15 @@ def _load_pickled(
         model_io.check_finite_weights(model.policy.state_dict(), zip_path)
     except model_io.ModelFileError as err:
         raise PolicyLoadError(str(err)) from err
-    env = _make_env(env_id, env_kwargs, cfg_path)
+    env = _make_env(env_id, env_kwargs, files.env_source)
     try:
         spaces = {"observation_space": model.observation_space}
         spaces["action_space"] = model.action_space
-        _check_spaces(env, env_id, spaces, model_path, f"env_id from {cfg_path}")
+        _check_spaces(env, env_id, spaces, model_path, f"env_id from {files.env_source}")
         vecnorm = _load_vecnormalize(vn_path, env) if cfg["normalize"] else None
     finally:
         env.close()
-    label = _label(name, cfg, folder, model_path)
+    label = _label(name, cfg, files.safe, model_path)
     return SB3Policy(model, env_id, env_kwargs, vecnorm, name=label, spec=str(model_path))
 
 

@@ -332,6 +332,19 @@ def test_space_mismatch_names_the_model(clean_run: Path, tmp_path: Path) -> None
     assert f"Box(111,) float32 does not match {CROSS_ID}'s Box(91,)" in str(err.value)
 
 
+def test_folder_without_run_files_refused_in_one_line(clean_run: Path, tmp_path: Path) -> None:
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(PolicyLoadError, match="not a run folder") as err:
+        load_policy(str(empty))
+    assert str(err.value).startswith(str(empty)) and "\n" not in str(err.value)
+    bare = _copy(clean_run, tmp_path / "bare", safe=False)
+    (bare / "config.json").unlink()
+    with pytest.raises(PolicyLoadError, match=r"config\.json: run config missing") as err:
+        load_policy(str(bare), trust_pickle=True)
+    assert "\n" not in str(err.value)
+
+
 def test_trust_pickle_must_be_a_bool(clean_run: Path) -> None:
     with pytest.raises(TypeError, match="trust_pickle must be True or False, got 'yes'"):
         load_policy(str(clean_run / "model.zip"), trust_pickle="yes")  # type: ignore[arg-type]
