@@ -169,6 +169,11 @@ class FrogSim:
 
     # ---- model and views ------------------------------------------------------------------
     @property
+    def zone_rects(self) -> list[tuple[float, float, float, float]]:
+        """The true zones of the loaded layout, ``(x_min, x_max, y_min, y_max)`` each (m)."""
+        return self._zone_rects
+
+    @property
     def dt(self) -> float:
         """Control period (s): physics timestep x frame_skip."""
         return float(self._opt.timestep) * self.frame_skip

@@ -28,6 +28,7 @@ from frog_env.controller import ControllerConfig
 from frog_env.cpg import CPGConfig
 from frog_env.envs.frog_cross_v0 import FrogCrossEnv
 from frog_env.envs.residual_v0 import FrogCrossAmplitudeEnv, FrogCrossFootholdEnv
+from frog_env.feedback import FeedbackConfig
 from frog_env.joint_targets import JointTargetConfig
 from frog_env.perception import Perception, PerceptionConfig
 from frog_env.perturbation import PerturbationConfig
@@ -312,6 +313,54 @@ CASES: list[tuple[str, Case, Any, Any]] = [
         _make(AMPLITUDE, amplitude_residual_scale=math.nan),
         ValueError,
         r"amplitude_residual_scale=nan must be finite",
+    ),
+    (
+        "near-miss-penalty-nan",
+        _make(CROSS, near_miss_penalty=math.nan),
+        ValueError,
+        r"near_miss_penalty=nan must be finite",
+    ),
+    (
+        "near-miss-margin-zero",
+        _make(FOOTHOLD, near_miss_margin=0.0),
+        ValueError,
+        r"near_miss_margin=0\.0 must be > 0",
+    ),
+    (
+        "near-miss-margin-huge",
+        _make(AMPLITUDE, near_miss_margin=2.0),
+        ValueError,
+        r"near_miss_margin=2\.0 must be <= 1\.0 m",
+    ),
+    (
+        "foothold-penalty-negative",
+        _make(FOOTHOLD, foothold_penalty=-1.0),
+        ValueError,
+        r"foothold_penalty=-1\.0 must be >= 0",
+    ),
+    (
+        "foothold-penalty-inf",
+        _make(AMPLITUDE, foothold_penalty=math.inf),
+        ValueError,
+        r"foothold_penalty=inf must be finite",
+    ),
+    (
+        "feedback-obs-str",
+        _make(FOOTHOLD, feedback_obs="yes"),
+        ValueError,
+        r"feedback_obs='yes' must be True or False",
+    ),
+    (
+        "feedback-weight-zero",
+        lambda _tmp: FeedbackConfig(foothold_weight=0.0),
+        ValueError,
+        r"foothold_weight=0\.0 must be a number in \(0, 1\]",
+    ),
+    (
+        "feedback-time-constant-inf",
+        lambda _tmp: FeedbackConfig(time_constant=math.inf),
+        ValueError,
+        r"time_constant=inf must be finite",
     ),
     (
         "record-trajectory-str",
@@ -745,6 +794,7 @@ CONFIGS = (
     SequencerConfig,
     RewardWeights,
     PerturbationConfig,
+    FeedbackConfig,
 )
 FIELD_CASES = [
     pytest.param(cls, f.name, bad, id=f"{cls.__name__}-{f.name}-{bad!r}")

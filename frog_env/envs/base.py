@@ -42,10 +42,20 @@ from frog_env.terrain import Layout, TerrainConfig, generate_layout, load_layout
 
 DEFAULT_CAMERA = {"distance": 4.0, "elevation": -25.0, "azimuth": 120.0, "lookat": [0.0, 0.0, 0.5]}
 RESET_OPTIONS = ("layout",)
-REWARD_KEYS = ("reward_forward", "reward_energy", "reward_violation", "reward_fall", "reward_slip")
+REWARD_KEYS = (
+    "reward_forward",
+    "reward_energy",
+    "reward_violation",
+    "reward_fall",
+    "reward_slip",
+    "reward_near_miss",
+    "reward_foothold",
+)
 _ZERO_TERMS = dict.fromkeys(REWARD_KEYS, 0.0)
 MAX_MAP_SAMPLES = 1000
 """Most map samples per track in the observation (``map_samples``)."""
+MAX_NEAR_MISS_MARGIN = 1.0
+"""Largest ``near_miss_margin`` (m): wider than a zone gap, every touchdown is a near miss."""
 MAX_RENDER_SIZE = 8192
 """Largest render ``width`` and ``height`` (pixels)."""
 MAX_RESET_NOISE = 0.5
@@ -92,10 +102,12 @@ class _StepAccumulator:
     """What the control steps of one env step add up to."""
 
     __slots__ = (
+        "closeness",
         "control_steps",
         "diverged",
         "energy",
         "fell",
+        "foothold_error",
         "goal",
         "new_violations",
         "slide",
@@ -114,6 +126,8 @@ class _StepAccumulator:
         self.x_start = x_start
         self.control_steps = 0
         self.energy = 0.0
+        self.closeness = 0.0
+        self.foothold_error = 0.0
         self.new_violations = 0
         self.slide = 0.0
         if self.touchdowns:
@@ -151,6 +165,8 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         violation_penalty: float = 10.0,
         fall_penalty: float = 50.0,
         slip_penalty: float = 0.5,
+        near_miss_penalty: float = 0.0,
+        near_miss_margin: float = rewards.NEAR_MISS_MARGIN,
         terminate_on_violation: bool = True,
         min_trunk_height: float = 0.45,
         max_tilt: float = 0.6,
@@ -191,7 +207,13 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             _finite("violation_penalty", violation_penalty),
             _finite("fall_penalty", fall_penalty),
             _finite("slip_penalty", slip_penalty),
+            _finite("near_miss_penalty", near_miss_penalty),
         )
+        self.near_miss_margin = _finite("near_miss_margin", near_miss_margin, 0.0)
+        if self.near_miss_margin > MAX_NEAR_MISS_MARGIN:
+            raise ValueError(
+                f"near_miss_margin={near_miss_margin!r} must be <= {MAX_NEAR_MISS_MARGIN} m"
+            )
         self.terrain_config: TerrainConfig = _as_config(terrain, TerrainConfig, "terrain")
         self.perception_config: PerceptionConfig = _as_config(
             perception, PerceptionConfig, "perception"
@@ -429,6 +451,11 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             bad = sum(t.in_zone for t in touchdowns)
             acc.new_violations += bad
             self._violations += bad
+            if self.weights.near_miss:
+                rects, margin = self.sim.zone_rects, self.near_miss_margin
+                for t in touchdowns:
+                    if not t.in_zone:
+                        acc.closeness += rewards.near_miss(t.x, t.y, rects, margin)
         if self.sim.slide_violations:
             acc.slides.extend(self.sim.slide_violations)
             n = len(self.sim.slide_violations)
@@ -473,6 +500,8 @@ class FrogBaseEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             acc.new_violations,
             fell or diverged,
             acc.slide,
+            acc.closeness,
+            acc.foothold_error,
         )
         terminated = bool(
             diverged or fell or goal or (acc.new_violations > 0 and self.terminate_on_violation)

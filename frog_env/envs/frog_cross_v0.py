@@ -110,8 +110,8 @@ class FrogCrossEnv(FrogBaseEnv):
     boundary noise.
 
     ## Rewards
-    ``reward = reward_forward + reward_energy + reward_violation + reward_fall + reward_slip``,
-    each in ``info`` (they sum exactly to the reward):
+    ``reward = reward_forward + reward_energy + reward_violation + reward_fall + reward_slip
+    + reward_near_miss + reward_foothold``, each in ``info`` (they sum exactly to the reward):
 
     - ``reward_forward = forward_reward_weight * dx / dt`` (trunk forward velocity over the step);
     - ``reward_energy = -energy_cost_weight * W``, W the positive actuator work (J) in the step;
@@ -122,6 +122,12 @@ class FrogCrossEnv(FrogBaseEnv):
       where each contact began to where it ended). The scripted trot's feet, rolling on their
       spheres and creeping, slide about 1 cm a stance (0.24 m per metre of travel); without
       this term PPO from scratch learnt to skate, its loaded feet sliding about 1 m/s.
+    - ``reward_near_miss = -near_miss_penalty * sum(1 - d / near_miss_margin)`` over the
+      step's clean touchdowns whose foot centre lies d < ``near_miss_margin`` from a true zone
+      (:func:`frog_env.rewards.near_miss`); off by default (weight 0): a shaping signal that
+      comes before the violations it warns of;
+    - ``reward_foothold``: 0 here; in the residual ids ``-foothold_penalty`` per metre between
+      a touchdown and the foothold planned for it (off by default).
 
     Each term is rounded to a multiple of 2**-30 (and limited to +-1e6), so their sum is
     exact in floating point in any order: ``reward == sum(info[k] for k in reward keys)``.
@@ -170,6 +176,8 @@ class FrogCrossEnv(FrogBaseEnv):
     | violation_penalty      | 10.0          | per touchdown in a zone                            |
     | fall_penalty           | 50.0          |                                                    |
     | slip_penalty           | 0.5           | per m/s of foot slide (``reward_slip``)            |
+    | near_miss_penalty      | 0.0           | per near miss (``reward_near_miss``)               |
+    | near_miss_margin       | 0.05          | m, (0, 1]: the planner's margin                    |
     | terminate_on_violation | True          | False: count violations and go on                  |
     | min_trunk_height       | 0.45          | m                                                  |
     | max_tilt               | 0.6           | rad                                                |

@@ -20,6 +20,7 @@ from frog_env.checks import flag, non_negative
 from frog_env.controller import ControllerConfig, ScriptedController
 from frog_env.envs.base import FrogBaseEnv
 from frog_env.envs.frog_cross_v0 import check_action
+from frog_env.feedback import FEEDBACK_PARTS, FEEDBACK_SIZE, Feedback, pitch_of
 
 STILL_SPEED = 0.05
 """Trunk speed (m/s) below which a halted robot counts as at rest."""
@@ -45,6 +46,9 @@ AMPLITUDE_PARTS = {"theta_plus": 4, "theta_minus": 4, "cpg_state": 8}
 """Further parts of ``FrogCrossAmplitude-v0``: current amplitudes and CPG state (16)."""
 
 
+_NO_FEEDBACK = np.zeros(0)
+
+
 class _ScriptedEnv(FrogBaseEnv):
     """Shared part: the inner controller, the stop-and-rest episode end, extra info."""
 
@@ -55,6 +59,8 @@ class _ScriptedEnv(FrogBaseEnv):
         controller: ControllerConfig | None = None,
         planner_mode: str = "planner",
         record_trajectory: bool = False,
+        feedback_obs: bool = False,
+        foothold_penalty: float = 0.0,
         **kwargs: Any,
     ):
         if controller is not None and not isinstance(controller, ControllerConfig):
@@ -62,7 +68,12 @@ class _ScriptedEnv(FrogBaseEnv):
         if not isinstance(planner_mode, str) or planner_mode not in ("planner", "blind"):
             raise ValueError(f"planner_mode={planner_mode!r} must be 'planner' or 'blind'")
         self.record_trajectory = flag("record_trajectory", record_trajectory)
+        self.feedback_obs = flag("feedback_obs", feedback_obs)
+        foothold = non_negative("foothold_penalty", foothold_penalty)
         super().__init__(**kwargs)
+        self.weights = replace(self.weights, foothold=foothold)
+        self.feedback = Feedback(self.dt) if self.feedback_obs else None
+        """Plan-against-reality summaries (``feedback_obs``), else None."""
         self.trajectory: list[dict[str, Any]] = []
         """Per control step (if ``record_trajectory``): t, q_des, q, foot and hip positions,
         contacts, CPG state, gait; for the paper's Fig. 4/5 style plots."""
@@ -77,7 +88,10 @@ class _ScriptedEnv(FrogBaseEnv):
         self.stopped = False
 
     def _extend_observation(self, parts: dict[str, int]) -> None:
-        """Append unbounded float parts to ``observation_structure`` and the Box."""
+        """Append unbounded float parts to ``observation_structure`` and the Box (then the
+        feedback parts, with ``feedback_obs``)."""
+        if self.feedback_obs:
+            parts = {**parts, **FEEDBACK_PARTS}
         self.observation_structure = {**self.observation_structure, **parts}
         n = sum(parts.values())
         low = np.concatenate([self.observation_space.low, np.full(n, -np.inf, np.float32)])
@@ -89,6 +103,8 @@ class _ScriptedEnv(FrogBaseEnv):
             self.belief_model(), self.sim.ids, self.dt, self.believed_config()
         )
         self.controller.reset(self.data)
+        if self.feedback is not None:
+            self.feedback.reset()
         self._clearance_memo = None
         self.trajectory = []
         self._still = 0.0
@@ -109,9 +125,17 @@ class _ScriptedEnv(FrogBaseEnv):
         """Finish the controller's control step, step the physics; True if the episode ends."""
         ctl = self.controller
         assert ctl is not None
-        n_before = len(self._acc.touchdowns)
+        n_before, logs_before = len(self._acc.touchdowns), len(ctl.footholds)
         done = self._advance(ctl.finish(self.data))
         ctl.on_touchdowns(self._acc.touchdowns[n_before:])
+        if len(ctl.footholds) > logs_before:
+            new = ctl.footholds[logs_before:]
+            if self.weights.foothold:
+                self._acc.foothold_error += sum(abs(rec.error) for rec in new)
+            if self.feedback is not None:
+                self.feedback.on_footholds(new)
+        if self.feedback is not None and not self._acc.diverged:
+            self._update_feedback(self.feedback, ctl)
         if self.record_trajectory:
             self._record()
         if ctl.halted:
@@ -121,6 +145,20 @@ class _ScriptedEnv(FrogBaseEnv):
                 self.stopped = True
                 done = True
         return done
+
+    def _update_feedback(self, fb: Feedback, ctl: ScriptedController) -> None:
+        d = self.data
+        fb.on_control_step(
+            d.qpos[self.sim.ids.joint_qpos],
+            ctl.last_q_des,
+            float(d.qpos[2]),
+            pitch_of(d.qpos[3:7]),
+            float(d.qvel[0]),
+        )
+
+    def _feedback_features(self) -> NDArray[np.float64]:
+        """The feedback vector (``feedback_obs``), else an empty array."""
+        return self.feedback.vector if self.feedback is not None else _NO_FEEDBACK
 
     def _record(self) -> None:
         ctl, d, ids = self.controller, self.data, self.sim.ids
@@ -230,6 +268,8 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
     | 103-106 | free distance from each proposed foothold to the  | m    |
     |         | nearest perceived zone ahead on its track (<= 0.5)|      |
     | 107-110 | the same behind (0 and 0: foothold inside a zone) | m    |
+    | 111-129 | only with ``feedback_obs=True``: the features of  |      |
+    |         | :mod:`frog_env.feedback`                          |      |
 
     ## Rewards
     The sum of ``FrogCross-v0``'s per-control-step rewards over the period, term by term:
@@ -249,8 +289,12 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
     ## Arguments
     Those of ``FrogCross-v0`` plus ``step_residual_scale`` (m, default 0.10, a real number
     >= 0), ``controller`` (a :class:`ControllerConfig`, or None for its defaults),
-    ``planner_mode`` ("planner", or "blind": CPG trot with no planner) and
-    ``record_trajectory`` (True or False: keep ``env.unwrapped.trajectory``).
+    ``planner_mode`` ("planner", or "blind": CPG trot with no planner),
+    ``record_trajectory`` (True or False: keep ``env.unwrapped.trajectory``),
+    ``feedback_obs`` (False; True appends the 19 plan-against-reality features of
+    :mod:`frog_env.feedback` to the observation: foothold errors, joint tracking errors,
+    trunk height, pitch and speed averages) and ``foothold_penalty`` (0.0, a real number
+    >= 0: ``reward_foothold`` per metre between a touchdown and its planned foothold).
 
     ## Version History
     - v0: initial release (unreleased, changes before the first release: the baseline
@@ -283,8 +327,10 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
     def _get_obs(self) -> NDArray[np.float32]:
         base = super()._get_obs()
         if self.controller is None:
-            return np.concatenate([base, np.zeros(sum(PROPOSAL_PARTS.values()), np.float32)])
-        return np.concatenate([base, self._controller_features().astype(np.float32)])
+            n = sum(PROPOSAL_PARTS.values()) + (FEEDBACK_SIZE if self.feedback_obs else 0)
+            return np.concatenate([base, np.zeros(n, np.float32)])
+        extra = np.concatenate([self._controller_features(), self._feedback_features()])
+        return np.concatenate([base, extra.astype(np.float32)])
 
     def step(
         self, action: NDArray[np.float32]
@@ -324,7 +370,8 @@ class FrogCrossAmplitudeEnv(_ScriptedEnv):
     ## Observation Space
     The 111 entries of ``FrogCrossFoothold-v0`` (the latest proposal stays in the
     observation through the period) followed by the current amplitudes (theta+ x4,
-    theta- x4, rad) and the CPG state (x_i, y_i for LF, RF, LH, RH): 127 entries.
+    theta- x4, rad) and the CPG state (x_i, y_i for LF, RF, LH, RH): 127 entries (146 with
+    ``feedback_obs=True``, the feedback features last).
 
     ## Rewards, Episode End, Arguments
     As ``FrogCrossFoothold-v0`` (per control step; TimeLimit 3000 steps), with
@@ -349,6 +396,7 @@ class FrogCrossAmplitudeEnv(_ScriptedEnv):
         ctl = self.controller
         if ctl is None:
             n = sum(PROPOSAL_PARTS.values()) + sum(AMPLITUDE_PARTS.values())
+            n += FEEDBACK_SIZE if self.feedback_obs else 0
             return np.concatenate([base, np.zeros(n, np.float32)])
         extra = np.concatenate(
             [
@@ -356,6 +404,7 @@ class FrogCrossAmplitudeEnv(_ScriptedEnv):
                 ctl.amps.theta_plus,
                 ctl.amps.theta_minus,
                 ctl.cpg.state.reshape(-1),
+                self._feedback_features(),
             ]
         )
         return np.concatenate([base, extra.astype(np.float32)])

@@ -1,0 +1,58 @@
+"""Hand-written residual entries: reachability checks of the residual action spaces.
+
+A learned entry that does not beat the paper's controller may fail because learning failed
+or because its action space cannot help. A few lines of hand-written feedback in the same
+action space tell the two apart (issue 25). Each class here is a
+:class:`baselines.policies.Policy`: ``--policy baselines.handwritten:FootholdFeedback`` in
+``baselines.evaluate``, ``--entry NAME=baselines.handwritten:FootholdFeedback`` on the board.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Final
+
+import numpy as np
+from numpy.typing import NDArray
+
+from baselines.policies import FOOTHOLD_ID
+from frog_env.envs.residual_v0 import STEP_RESIDUAL_SCALE
+from frog_env.feedback import FEEDBACK_PARTS, FEEDBACK_SIZE
+
+_MEAN_START: Final = FEEDBACK_PARTS["foothold_error_last"]
+"""Offset of ``foothold_error_mean`` inside the feedback vector."""
+MAX_CORRECTION: Final = 0.05
+"""Largest step correction (m) :class:`FootholdFeedback` makes: the planner's safety margin,
+so a corrected foothold stays outside the zones the planner kept it clear of."""
+
+
+class FootholdFeedback:
+    """Aim each leg's step against its foothold bias: residual = -gain x the leg's averaged
+    foothold error, at most :data:`MAX_CORRECTION`.
+
+    ``FrogCrossFoothold-v0`` with ``feedback_obs=True``: the error is the realised touchdown
+    minus the foothold planned for it *including* the residual, so a steady bias b (feet land
+    short under a payload, long with a leg believed too short) gives a residual -b and the
+    foot lands on the planner's foothold; the correction does not wind up.
+    """
+
+    env_id = FOOTHOLD_ID
+    spec = "baselines.handwritten:FootholdFeedback"
+
+    def __init__(
+        self, name: str = "foothold_feedback", gain: float = 1.0, cap: float = MAX_CORRECTION
+    ) -> None:
+        for arg, value in (("gain", gain), ("cap", cap)):
+            if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
+                raise ValueError(f"{arg}={value!r} must be a number >= 0")
+        self.name = name
+        self.gain, self.cap = float(gain), float(cap)
+        self.env_kwargs: dict[str, Any] = {"feedback_obs": True}
+
+    def reset(self, seed: int | None) -> None:
+        del seed
+
+    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        start = obs.shape[-1] - FEEDBACK_SIZE + _MEAN_START
+        bias = obs[start : start + 4].astype(np.float64)
+        step = np.clip(-self.gain * bias, -self.cap, self.cap)
+        return (step / STEP_RESIDUAL_SCALE).astype(np.float32)
