@@ -132,7 +132,7 @@ class Actuation:
         gravity feed-forward. The feet stay where they stand: holding the legs vertical left
         a loaded foot behind its hip under a large PD error, and the moment it unloaded the
         leg snapped forward into the strip the robot had stopped for
-        (docs/paper-mapping.md, "Stopping")."""
+        (docs/paper-mapping.md, section 5, "Stop.")."""
         knee = np.full(C.N_LEGS, self.cfg.joints.knee_stance)
         q_des = joints_from_leg(self.hold_angle, knee)
         tau = self.id_model.torques(sensors.data, np.zeros(8), np.ones(C.N_LEGS, dtype=bool))

@@ -2,7 +2,7 @@
 
 The paper's constants live in the stage configs (``PlannerConfig``, ``AmplitudeConfig``,
 ``CPGConfig``, ...); the flat fields here switch and tune the extensions, each described in
-docs/paper-mapping.md ("Extensions"), where the measurements behind their values are kept.
+docs/paper-mapping.md (section 5, "Extensions") with the measurements behind its value.
 """
 
 from __future__ import annotations
@@ -69,7 +69,7 @@ class ControllerConfig:
     trot_heading_gain: float = 3.0
     """``heading_gain`` in trot periods (extension): a trot stands on a diagonal pair whose
     feet must slip sideways for the trunk to yaw, and the walk's gain stays below what breaks
-    them loose (docs/paper-mapping.md, "Heading")."""
+    them loose (docs/paper-mapping.md, section 5, `heading_gain`)."""
     trot_max_heading_step: float = 0.08
     """``max_heading_step`` in trot periods (m)."""
     foothold_feedback: bool = True
@@ -115,7 +115,7 @@ class ControllerConfig:
     with a forbidden interval (inflated by the planner's margin) within
     ``hold_landing_reach`` ahead of it, takes the velocity stance for the rest of that
     stance, so ``hold_landing`` keeps it at its world x until it lands; False: the planned
-    stance from touchdown on (measured: docs/paper-mapping.md, "hold_landing_trot")."""
+    stance from touchdown on (measured: docs/paper-mapping.md, section 5)."""
     hold_landing_reach: float = 0.2
     """How far ahead of the foot (m) a zone makes ``hold_landing_trot`` act (unbounded, it
     changed the flat-ground trot: docs/paper-mapping.md)."""
@@ -128,7 +128,7 @@ class ControllerConfig:
     stop_anchor_lag: float = 0.12
     """Extension: ``anchor_lag`` (m) while stopping, so the stance legs brake a trunk still
     moving at the stop instead of letting it drag their reference along
-    (docs/paper-mapping.md, "stop_anchor_lag")."""
+    (docs/paper-mapping.md, section 5, "Stop.")."""
     ground_seek: bool = True
     """Extension: lengthen a stance leg whose foot hangs in the air
     (:meth:`frog_env.controller.stance.StanceSweep.seek_ground`)."""
@@ -166,7 +166,7 @@ class ControllerConfig:
     lift-off: the gate decides only in the next step, and the look-ahead's velocity and
     acceleration kicked a foot the gate then kept on the ground. Trot periods are unchanged.
     False: the look-ahead as in the paper's control (measured: docs/paper-mapping.md,
-    "quiet_gated_lift_off")."""
+    section 5, "Walk sequencing")."""
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -1,4 +1,4 @@
-"""Once per gait period: the heading correction (extension, docs/paper-mapping.md "Heading").
+"""Once per gait period: the heading correction (extension; docs/paper-mapping.md, section 5).
 
 A pitch-only robot cannot turn, but its trunk yaws when the left hips travel further than the
 right ones. Half the side-to-side stance-sweep difference that steers the yaw to

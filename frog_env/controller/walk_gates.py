@@ -59,7 +59,7 @@ class WalkGates:
 
         Known, kept as measured: called before the gates, a leg held at lift-off has just
         crossed it again and counts as not bearing, so its foot does not bound the trunk's
-        speed (docs/paper-mapping.md, "Known open problems")."""
+        speed (docs/paper-mapping.md, section 5, "Known open problems")."""
         needed = sequencer.trunk_needed(footholds, self.cfg.sequencer)
         bearing = cpg.in_stance()
         bearing[leg] = False
@@ -187,7 +187,7 @@ class WalkGates:
         place far ahead of it, dropped it in the mark it had just strided over. In a walk
         rhythm (sequencer on) any other lift-off waits until the other three feet are down,
         one leg at a time: the walk's gates are off once the robot stops, and the legs they
-        had held at lift-off all went at once (docs/paper-mapping.md, "Stopping")."""
+        had held at lift-off all went at once (docs/paper-mapping.md, section 5, "Stop.")."""
         defer = np.zeros(C.N_LEGS, dtype=bool)
         planted = np.zeros(C.N_LEGS, dtype=bool)
         if not lift_offs.any():
