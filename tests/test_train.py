@@ -307,3 +307,36 @@ def test_a_zero_initialised_actor_outputs_the_baseline_exactly() -> None:
     assert np.array_equal(actions, np.zeros_like(actions))
     assert config.Args().zero_init_actor  # the default
     env.close()
+
+
+def test_critic_warmup_holds_the_actor_and_trains_the_critic() -> None:
+    """``--critic-warmup N``: the first N updates move only the value function; the actor
+    (here zero-initialised: the paper's controller) is released after them."""
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+
+    from train import ppo
+    from train.callbacks import CriticWarmup, actor_parameters
+
+    def snapshot(params: list[torch.Tensor]) -> list[torch.Tensor]:
+        return [p.detach().clone() for p in params]
+
+    def same(a: list[torch.Tensor], b: list[torch.Tensor]) -> bool:
+        return all(torch.equal(x, y) for x, y in zip(a, b, strict=True))
+
+    env = gym.make(FOOTHOLD_ID)
+    model = PPO("MlpPolicy", env, n_steps=8, batch_size=8, n_epochs=2, seed=0, device="cpu")
+    ppo.zero_mean_action(model.policy)
+    actor0 = snapshot(actor_parameters(model.policy))
+    critic0 = snapshot(list(model.policy.value_net.parameters()))
+    warmup = CriticWarmup(1)
+    model.learn(total_timesteps=8, callback=warmup)
+    assert same(actor0, snapshot(actor_parameters(model.policy)))
+    assert not same(critic0, snapshot(list(model.policy.value_net.parameters())))
+    model.learn(total_timesteps=8, callback=warmup, reset_num_timesteps=False)
+    assert not warmup.frozen
+    assert not same(actor0, snapshot(actor_parameters(model.policy)))
+    with pytest.raises(ValueError, match=r"updates=-1 must be an integer >= 0"):
+        CriticWarmup(-1)
+    env.close()

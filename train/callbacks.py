@@ -171,3 +171,51 @@ class ValidationCallback(BaseCallback):
         buf = io.BytesIO()
         np.savez(buf, **arrays)  # type: ignore[arg-type]
         atomic_write_bytes(self.log_dir / EVALUATIONS, buf.getvalue())
+
+
+def actor_parameters(policy: Any) -> list[Any]:
+    """The parameters that move the action distribution of an SB3 ``ActorCriticPolicy``:
+    the policy branch of its MLP, the mean-action layer and the log std (the features
+    extractor of ``MlpPolicy`` is a parameter-free flatten)."""
+    params = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
+    log_std = getattr(policy, "log_std", None)
+    return params if log_std is None else [*params, log_std]
+
+
+class CriticWarmup(BaseCallback):
+    """Hold the actor still for the first ``updates`` PPO updates, so the value function
+    first learns the returns of the policy it starts from (residual policy learning: with a
+    zero-initialised actor, the paper's controller) and the first advantages the actor sees
+    are not the noise of an untrained critic.
+
+    The actor's parameters stop taking gradients (Adam skips a parameter without one), so
+    the rollouts of those updates are the initial policy's, exactly; they are released
+    before update ``updates + 1``.
+    """
+
+    def __init__(self, updates: int):
+        super().__init__()
+        if isinstance(updates, bool) or not isinstance(updates, int) or updates < 0:
+            raise ValueError(f"updates={updates!r} must be an integer >= 0")
+        self.updates = updates
+        self.rollouts = 0
+        self.frozen = False
+
+    def _set_actor(self, trainable: bool) -> None:
+        for p in actor_parameters(self.model.policy):
+            p.requires_grad_(trainable)
+        self.frozen = not trainable
+
+    def _on_training_start(self) -> None:
+        if self.updates > 0:
+            self._set_actor(False)
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        # called after collecting rollout k, before the update that trains on it
+        self.rollouts += 1
+        if self.frozen and self.rollouts > self.updates:
+            self._set_actor(True)
+        self.logger.record("train/actor_frozen", float(self.frozen))

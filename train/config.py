@@ -129,6 +129,13 @@ class Args:
             "action is 0: on the residual ids, the paper's controller exactly"
         ),
     )
+    critic_warmup: int = field(
+        default=0,
+        metadata=_flag(
+            "PPO updates at the start that train only the value function (the actor, e.g. "
+            "the zero-initialised residual, is held still)"
+        ),
+    )
     eval_freq: int | None = field(
         default=None,
         metadata=_flag("evaluate every N total steps, 0: only at start and end", PER_ENV),
@@ -225,6 +232,8 @@ def parse_args(argv: list[str] | None = None) -> Args:
         parser.error(f"--eval-freq must be >= 0, got {args.eval_freq}")
     if args.seed < 0:
         parser.error(f"--seed must be >= 0, got {args.seed}")
+    if args.critic_warmup < 0:
+        parser.error(f"--critic-warmup must be >= 0, got {args.critic_warmup}")
     for name, ok, rule in (
         ("gamma", 0 < args.gamma <= 1, "in (0, 1]"),
         ("gae_lambda", 0 <= args.gae_lambda <= 1, "in [0, 1]"),

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from train.callbacks import Checkpoint, ValidationCallback
+from train.callbacks import Checkpoint, CriticWarmup, ValidationCallback
 from train.config import parse_args
 from train.envs import load_suites, make_env
 from train.run_folder import (
@@ -112,6 +112,8 @@ def main(argv: list[str] | None = None) -> Path:
         on_new_best=keep_best,
     )
     callbacks: list[Any] = [validation]
+    if args.critic_warmup:
+        callbacks.append(CriticWarmup(args.critic_warmup))
     if args.progress:
         callbacks.append(ProgressBarCallback())
     try:
