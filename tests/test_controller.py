@@ -24,6 +24,7 @@ from frog_env.controller.stance import StanceSweep
 from frog_env.controller.swing import SwingRetarget
 from frog_env.joint_targets import JointTargetConfig, joint_targets, leg_angles
 from frog_env.perception import ForbiddenMap
+from frog_env.sequencer import SequencerConfig
 from frog_env.terrain import Layout, Obstacle
 
 DT = 0.02
@@ -632,3 +633,85 @@ def test_commit_without_a_residual_is_a_zero_residual() -> None:
     np.testing.assert_allclose(ctl.commit(u.data, np.full(4, 0.01)), steps + 0.01)
     assert [ctl.planner.count, len(ctl.periods)] == [state[0] + 3, state[1] + 3]
     env.close()
+
+
+SWITCHES: dict[str, object] = {
+    "walk_gait": "walk",
+    "foothold_feedback": False,
+    "stance_mode": "planned",
+    "trot_stagger": False,
+    "hold_landing": False,
+    "hold_landing_trot": False,
+    "ground_seek": False,
+    "quiet_gated_lift_off": False,
+    "follow_trunk": 0.0,
+    "pre_walk_step_scale": 1.0,
+    "max_trunk_accel": 0.0,
+    "sequencer": SequencerConfig(enabled=False),
+}
+"""Each extension switch of ``ControllerConfig`` turned off (or to the paper's choice), all
+of which act within the first 13 s of dense test layout 0 (``zone_clamp`` and
+``stance_brake``, which do not, have tests of their own)."""
+SWITCH_HORIZON = 13.0
+"""Simulated seconds of the switch runs."""
+
+
+def _dense_qpos(cfg: ControllerConfig, reference: list[np.ndarray] | None = None) -> list:
+    """``qpos`` after each control step of ``FrogCrossAmplitude-v0`` (zero action) on dense
+    test layout 0 up to ``SWITCH_HORIZON``; with ``reference``, only up to the first step
+    that differs from it."""
+    suite = get_suite("dense")
+    env = gym.make("frog_env/FrogCrossAmplitude-v0", controller=cfg, **suite.env_kwargs)
+    env.reset(seed=suite.episode_seed(0), options={"layout": suite.layout(0)})
+    u = env.unwrapped
+    out: list[np.ndarray] = []
+    while u.data.time < SWITCH_HORIZON:
+        _, _, terminated, truncated, _ = env.step(np.zeros(8, np.float32))
+        out.append(u.data.qpos.copy())
+        if reference is not None and (
+            len(out) > len(reference) or not np.array_equal(out[-1], reference[len(out) - 1])
+        ):
+            break
+        if terminated or truncated:
+            break
+    env.close()
+    return out
+
+
+@pytest.fixture(scope="module")
+def default_dense_qpos() -> list[np.ndarray]:
+    return _dense_qpos(ControllerConfig())
+
+
+@pytest.mark.parametrize(("name", "value"), SWITCHES.items(), ids=list(SWITCHES))
+def test_every_extension_switch_is_live(
+    name: str, value: object, default_dense_qpos: list[np.ndarray]
+) -> None:
+    """Each switch's other branch runs and changes the trajectory (no dead branch)."""
+    cfg = dataclasses.replace(ControllerConfig(), **{name: value})
+    run = _dense_qpos(cfg, default_dense_qpos)
+    n = len(run)
+    assert n <= len(default_dense_qpos)
+    assert not np.array_equal(run[-1], default_dense_qpos[n - 1]), (
+        f"{name}={value!r} changes nothing"
+    )
+
+
+def test_the_stance_brake_slows_the_trunk_near_the_amplitude_bound() -> None:
+    """``stance_brake``: the commanded speed's factor falls from 1 to 0 as the most swept-back
+    velocity-stance leg comes within ``stance_brake`` of -max_amplitude; the leg about to
+    lift off does not count."""
+    cfg = ControllerConfig()
+    bound, brake = cfg.amplitude.max_amplitude, cfg.stance_brake
+    cpg = GaitCPG(cfg.walk, gait=cfg.walk_gait)
+    state = cpg.state.copy()
+    state[:, 1] = np.abs(state[:, 1]) + 0.1  # all in stance
+    cpg.state = state
+    stance = StanceSweep(cfg, DT)
+    assert stance.brake(cpg, None) == 1.0  # no velocity stance
+    angles = np.array([-0.1, -0.1, -(bound - brake / 2), -0.1])
+    stance.follow_from(np.ones(C.N_LEGS, dtype=bool), angles)
+    assert stance.brake(cpg, None) == pytest.approx(0.5)
+    assert stance.brake(cpg, 2) == 1.0  # that leg lifts off next
+    stance.follow_from(np.ones(C.N_LEGS, dtype=bool), np.full(C.N_LEGS, -bound))
+    assert stance.brake(cpg, None) == 0.0
