@@ -795,7 +795,10 @@ def find_zoo_model(path: str | Path) -> ZooModel | None:
         params = zoo_params_folder(path)
         if params is not None:
             return ZooModel(path, params.name, path / f"{params.name}.zip")
-        params = zoo_params_folder(path.parent)
+        try:  # the folder may be one the run's conversion wrote, or its params folder
+            params = zoo_params_folder(path.parent)
+        except ModelFileError:  # a parent that is no zoo run is not this spec's concern
+            return None
         if params is None:
             return None
         if path.resolve() == params.resolve():
