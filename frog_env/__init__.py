@@ -22,22 +22,35 @@ MAX_PERIODS = 150
 """TimeLimit of FrogCrossFoothold-v0, in gait periods (env steps)."""
 
 _IDS = {
-    "frog_env/FrogCross-v0": ("frog_env.envs.frog_cross_v0:FrogCrossEnv", MAX_EPISODE_STEPS),
+    "frog_env/FrogCross-v0": (
+        "frog_env.envs.frog_cross_v0:FrogCrossEnv",
+        "frog_env.vector:FrogCrossVectorEnv",
+        MAX_EPISODE_STEPS,
+    ),
     "frog_env/FrogCrossFoothold-v0": (
         "frog_env.envs.residual_v0:FrogCrossFootholdEnv",
+        "frog_env.vector:FrogCrossFootholdVectorEnv",
         MAX_PERIODS,
     ),
     "frog_env/FrogCrossAmplitude-v0": (
         "frog_env.envs.residual_v0:FrogCrossAmplitudeEnv",
+        "frog_env.vector:FrogCrossAmplitudeVectorEnv",
         MAX_EPISODE_STEPS,
     ),
 }
+"""Each id's env, its native vector env (``gym.make_vec(id, num_envs=N,
+vectorization_mode="vector_entry_point")``, :mod:`frog_env.vector`) and its TimeLimit."""
 
 
 def _register() -> None:
-    for env_id, (entry_point, steps) in _IDS.items():
+    for env_id, (entry_point, vector_entry_point, steps) in _IDS.items():
         if env_id not in registry:
-            register(id=env_id, entry_point=entry_point, max_episode_steps=steps)
+            register(
+                id=env_id,
+                entry_point=entry_point,
+                vector_entry_point=vector_entry_point,
+                max_episode_steps=steps,
+            )
 
 
 _register()
