@@ -8,6 +8,7 @@ Usage (from the repo root)::
     python -m baselines.leaderboard --render leaderboard.json   # rewrite the outputs only
     python -m baselines.leaderboard --entry mine=runs/x/model.zip --entry mine=runs/y/model.zip
     python -m baselines.leaderboard --entry tuned=my_pkg.policies:TunedPolicy --only scripted
+    python -m baselines.leaderboard --entry zoo=logs/ppo/frog_env-FrogCrossFoothold-v0_1
     python -m baselines.leaderboard --backend ray --ray-address auto --workers 32
     python -m baselines.leaderboard --episodes 20 --robust-episodes 100   # the defaults
     python -m baselines.leaderboard --publish-models baselines/models     # commit the models
@@ -97,7 +98,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Evaluate every entry on the same held-out seeds of every suite; write "
         "LEADERBOARD.md, leaderboard.json and leaderboard.png.",
         epilog="Adding an entry: --entry NAME=SPEC, SPEC a trained model .zip (run folder "
-        "with config.json and the exported policy files), 'package.module:ClassName' (a "
+        "with config.json and the exported policy files), an rl-zoo3 run folder (converted "
+        "with 'python -m baselines.model_io convert RUN --trust-pickle'), "
+        "'package.module:ClassName' (a "
         "Policy class) or a builtin name; repeat NAME=... to give one entry several seeds. "
         "Entries: " + ", ".join(e.name for e in BUILTIN_ENTRIES) + ".",
     )

@@ -22,7 +22,15 @@ from baselines import stats  # noqa: E402
 from baselines.board import entries, figures, files, publish, runs  # noqa: E402
 from baselines.formatting import as_float, fmt_number  # noqa: E402
 
-ENTRIES = ["scripted", "blind", "random", "ppo_foothold", "ppo_amplitude", "ppo_scratch"]
+ENTRIES = [
+    "scripted",
+    "blind",
+    "random",
+    "foothold_feedback",
+    "ppo_foothold",
+    "ppo_amplitude",
+    "ppo_scratch",
+]
 SMALL_SUITES = ["flat", "sparse", "robust"]
 FIGURE_KEYS = {"mean", "ci95", "per_seed", "spread", "n_seeds", "n_episodes", "aggregate"}
 

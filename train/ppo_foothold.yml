@@ -1,10 +1,13 @@
 # rl-zoo3 hyperparameters for frog-env (the defaults of train/ppo.py for this id). Run from
-# the repo root, with the `zoo` extra installed (pip install -e ".[train,zoo]"):
+# the repo root, with the `zoo` extra installed (pip install -c constraints.txt -e ".[zoo]"):
 #
 #   python -m rl_zoo3.train --algo ppo --env frog_env/FrogCrossFoothold-v0 \
 #       --gym-packages frog_env --conf-file train/ppo_foothold.yml
 #
-# (add -n 500 for a smoke run). One env step is one gait period (~25-60 ms of CPU).
+# (add -n 500 for a smoke run). Evaluate the run (docs/training.md):
+#   python -m baselines.model_io convert logs/ppo/frog_env-FrogCrossFoothold-v0_1 --trust-pickle
+#   python -m baselines.evaluate --policy logs/ppo/frog_env-FrogCrossFoothold-v0_1 --suite dense
+# One env step is one gait period (~25-60 ms of CPU).
 # rl-zoo3 makes the env with gym.make(id, **env_kwargs): layouts come from the env's own
 # generator (TerrainConfig defaults) seeded with plain ints, which cannot reproduce any
 # suite's layouts (baselines/suites.py), so the leaderboard's test split stays held out.
