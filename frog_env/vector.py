@@ -415,6 +415,13 @@ class FrogVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDArray[
         return super()._add_info(vector_infos, env_info, env_num)
 
     # ---- robots -----------------------------------------------------------------------------
+    def robot(self, i: int) -> gym.Env:
+        """Robot ``i``'s unwrapped env (its attributes; stepping it by hand desynchronises the
+        vector env's step counts)."""
+        if isinstance(i, bool) or not isinstance(i, int | np.integer) or not 0 <= i < self.num_envs:
+            raise ValueError(f"robot index {i!r} must be an integer in [0, {self.num_envs - 1}]")
+        return self.robots.robot(int(i))
+
     @property
     def np_random_seed(self) -> tuple[int | None, ...]:  # type: ignore[override]
         """Each robot's seed (as ``SyncVectorEnv``)."""

@@ -341,6 +341,10 @@ def test_bad_step_and_reset_input_is_one_line() -> None:
         with pytest.raises(TypeError) as excinfo:
             venv.reset(options={"reset_mask": [True, False]})
         assert "numpy bool array" in _one_line(excinfo)
+        for index in (2, -1, True):
+            with pytest.raises(ValueError) as excinfo:
+                venv.robot(index)
+            assert f"robot index {index!r}" in _one_line(excinfo)
     finally:
         venv.close()
 
