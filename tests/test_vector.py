@@ -374,3 +374,42 @@ def test_gymnasium_vector_wrappers_run_over_it() -> None:
         assert np.array_equal(info["episode"]["l"], [2, 2])
     finally:
         venv.close()
+
+
+def test_vector_rate_script_writes_both_ways_per_n(tmp_path, capsys) -> None:
+    import json
+
+    from benchmarks import vector_rate
+
+    out = tmp_path / "rate.json"
+    argv = ["--n", "1", "2", "--periods", "1", "--rounds", "1", "--json", str(out)]
+    assert vector_rate.main(argv) == 0
+    res = json.loads(out.read_text())
+    assert sorted(res["per_n"]) == ["1", "2"]
+    for r in res["per_n"].values():
+        assert r["vector"]["simulated_robot_s"] == r["loop"]["simulated_robot_s"] > 0
+        assert r["vector_over_loop"] > 0
+    assert "vector/loop" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        vector_rate.main(["--n", "0"])
+
+
+def test_render_gives_each_robots_frame() -> None:
+    from test_render import _gl_problem
+
+    problem = _gl_problem()
+    if problem:
+        pytest.skip(problem)
+    size = {"width": 64, "height": 48}
+    venv = _make_vec("frog_env/FrogCross-v0", 2, render_mode="rgb_array", **size)
+    single = gym.make("frog_env/FrogCross-v0", render_mode="rgb_array", **size)
+    try:
+        assert venv.render_mode == "rgb_array"
+        venv.reset(seed=4)
+        frames = venv.render()
+        assert len(frames) == 2 and frames[0].shape == (48, 64, 3)
+        single.reset(seed=5)
+        assert np.array_equal(frames[1], single.render())
+    finally:
+        venv.close()
+        single.close()
