@@ -14,12 +14,15 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import NDArray
 
-from baselines.policies import FOOTHOLD_ID
-from frog_env.envs.residual_v0 import STEP_RESIDUAL_SCALE
+from baselines.policies import AMPLITUDE_ID, FOOTHOLD_ID
+from frog_env.amplitude import AmplitudeConfig
+from frog_env.envs.residual_v0 import AMPLITUDE_RESIDUAL_SCALE, STEP_RESIDUAL_SCALE
 from frog_env.feedback import FEEDBACK_PARTS, FEEDBACK_SIZE
 
 _MEAN_START: Final = FEEDBACK_PARTS["foothold_error_last"]
 """Offset of ``foothold_error_mean`` inside the feedback vector."""
+LEG_LENGTH: Final = AmplitudeConfig().leg_length
+"""The controller's leg length (m): foot travel per radian of hip rotation near vertical."""
 MAX_CORRECTION: Final = 0.05
 """Largest step correction (m) :class:`FootholdFeedback` makes: the planner's safety margin,
 so a corrected foothold stays outside the zones the planner kept it clear of."""
@@ -56,3 +59,34 @@ class FootholdFeedback:
         bias = obs[start : start + 4].astype(np.float64)
         step = np.clip(-self.gain * bias, -self.cap, self.cap)
         return (step / STEP_RESIDUAL_SCALE).astype(np.float32)
+
+
+class AmplitudeFeedback:
+    """The same rule in the amplitude space: each leg's forward amplitude theta+ (eq. 7) is
+    changed by -gain x its averaged foothold error / leg length, the small-angle foot travel
+    of a hip rotation, at most one ``amplitude_residual_scale`` (0.05 rad, about 3.7 cm).
+
+    ``FrogCrossAmplitude-v0`` with ``feedback_obs=True``; the backward amplitudes theta-
+    keep the controller's values (zero residual).
+    """
+
+    env_id = AMPLITUDE_ID
+    spec = "baselines.handwritten:AmplitudeFeedback"
+
+    def __init__(self, name: str = "amplitude_feedback", gain: float = 1.0) -> None:
+        if isinstance(gain, bool) or not isinstance(gain, int | float) or not gain >= 0:
+            raise ValueError(f"gain={gain!r} must be a number >= 0")
+        self.name = name
+        self.gain = float(gain)
+        self.env_kwargs: dict[str, Any] = {"feedback_obs": True}
+
+    def reset(self, seed: int | None) -> None:
+        del seed
+
+    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        start = obs.shape[-1] - FEEDBACK_SIZE + _MEAN_START
+        bias = obs[start : start + 4].astype(np.float64)
+        theta = -self.gain * bias / LEG_LENGTH
+        action = np.zeros((4, 2))
+        action[:, 0] = np.clip(theta / AMPLITUDE_RESIDUAL_SCALE, -1.0, 1.0)
+        return action.reshape(-1).astype(np.float32)

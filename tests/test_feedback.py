@@ -14,10 +14,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import frog_env  # noqa: F401
-from baselines.handwritten import MAX_CORRECTION, FootholdFeedback
+from baselines.handwritten import LEG_LENGTH, MAX_CORRECTION, AmplitudeFeedback, FootholdFeedback
 from frog_env import rewards
 from frog_env.envs.base import REWARD_KEYS
-from frog_env.envs.residual_v0 import STEP_RESIDUAL_SCALE
+from frog_env.envs.residual_v0 import AMPLITUDE_RESIDUAL_SCALE, STEP_RESIDUAL_SCALE
 from frog_env.feedback import FEEDBACK_PARTS, FEEDBACK_SIZE, Feedback, FeedbackConfig, pitch_of
 from frog_env.terrain import Layout, Obstacle
 
@@ -198,3 +198,21 @@ def test_footholdfeedback_runs_through_the_evaluation_path() -> None:
     assert env.unwrapped.feedback_obs
     out = run_episode(env, pol, suite, 0, "train")
     assert out["steps"] > 0 and "payload_mass" in out["perturbation"]
+
+
+def test_amplitudefeedback_turns_the_bias_into_forward_amplitude_only() -> None:
+    pol = AmplitudeFeedback()
+    obs = np.zeros(146, np.float32)
+    assert not pol.act(obs).any()
+    start = 146 - FEEDBACK_SIZE + 4
+    obs[start : start + 4] = [-0.01, 0.01, -0.5, 0.0]
+    act = pol.act(obs).reshape(4, 2)
+    assert not act[:, 1].any()
+    expected = np.array([0.01, -0.01, 1.0e9, 0.0]) / LEG_LENGTH / AMPLITUDE_RESIDUAL_SCALE
+    assert np.allclose(act[:, 0], np.clip(expected, -1.0, 1.0))
+    env = gym.make(AMPLITUDE, **pol.env_kwargs)
+    assert env.observation_space.shape == (146,)
+    obs, _ = env.reset(seed=5, options={"layout": LAYOUT})
+    for _ in range(80):
+        obs, *_ = env.step(pol.act(obs))
+    assert env.unwrapped.controller.amplitude_residual[:, 0].any()

@@ -27,6 +27,7 @@ ENTRIES = [
     "blind",
     "random",
     "foothold_feedback",
+    "amplitude_feedback",
     "ppo_foothold",
     "ppo_amplitude",
     "ppo_scratch",

@@ -2,19 +2,22 @@
 
 Entries (:data:`BUILTIN_ENTRIES`):
 
-================= ======== ===================================================================
-name              kind     what
-================= ======== ===================================================================
-scripted          builtin  the paper's controller (``FrogCrossFoothold-v0``, zero residual)
-blind             builtin  CPG trot, no planner (``planner_mode="blind"``)
-random            builtin  uniform random step residuals in [-1, 1]^4
-foothold_feedback builtin  hand-written: minus each leg's averaged foothold error
-                           (:class:`baselines.handwritten.FootholdFeedback`), the
-                           reachability check of the step-residual action space
-ppo_foothold      learned  PPO step-length residuals (``FrogCrossFoothold-v0``), train.ppo
-ppo_amplitude     learned  PPO amplitude residuals (``FrogCrossAmplitude-v0``), train.ppo
-ppo_scratch       learned  PPO from scratch on joint targets (``FrogCross-v0``), train.ppo
-================= ======== ===================================================================
+================== ======== ==================================================================
+name               kind     what
+================== ======== ==================================================================
+scripted           builtin  the paper's controller (``FrogCrossFoothold-v0``, zero residual)
+blind              builtin  CPG trot, no planner (``planner_mode="blind"``)
+random             builtin  uniform random step residuals in [-1, 1]^4
+foothold_feedback  builtin  hand-written: minus each leg's averaged foothold error
+                            (:class:`baselines.handwritten.FootholdFeedback`), the
+                            reachability check of the step-residual action space
+amplitude_feedback builtin  the same rule on theta+
+                            (:class:`baselines.handwritten.AmplitudeFeedback`), the
+                            amplitude space's check
+ppo_foothold       learned  PPO step-length residuals (``FrogCrossFoothold-v0``), train.ppo
+ppo_amplitude      learned  PPO amplitude residuals (``FrogCrossAmplitude-v0``), train.ppo
+ppo_scratch        learned  PPO from scratch on joint targets (``FrogCross-v0``), train.ppo
+================== ======== ==================================================================
 
 A user entry (``--entry NAME=SPEC``) is anything :func:`baselines.policies.load_policy`
 accepts; the same NAME given several times is one entry with several seeds.
@@ -96,6 +99,12 @@ BUILTIN_ENTRIES: Final[tuple[Entry, ...]] = (
         "builtin",
         "hand-written step residuals against each leg's foothold bias",
         ("baselines.handwritten:FootholdFeedback",),
+    ),
+    Entry(
+        "amplitude_feedback",
+        "builtin",
+        "hand-written forward-amplitude residuals against each leg's foothold bias",
+        ("baselines.handwritten:AmplitudeFeedback",),
     ),
     Entry("ppo_foothold", "learned", "PPO step-length residuals", env_id=FOOTHOLD_ID),
     Entry("ppo_amplitude", "learned", "PPO amplitude residuals", env_id=AMPLITUDE_ID),

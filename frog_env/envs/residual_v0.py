@@ -30,6 +30,8 @@ MAX_PERIOD_STEPS = 600
 """Safety bound on control steps inside one Foothold env step (12 s)."""
 STEP_RESIDUAL_SCALE = 0.10
 """Default ``step_residual_scale`` of ``FrogCrossFoothold-v0`` (m per unit action)."""
+AMPLITUDE_RESIDUAL_SCALE = 0.05
+"""Default ``amplitude_residual_scale`` of ``FrogCrossAmplitude-v0`` (rad per unit action)."""
 GAITS = ("trot", "walk", "stop")
 CLEARANCE_CAP = 0.5
 """Largest clearance (m) reported in ``proposal_clearance`` (more is "far")."""
@@ -383,7 +385,7 @@ class FrogCrossAmplitudeEnv(_ScriptedEnv):
       joined the observation; results are comparable only at one commit).
     """
 
-    def __init__(self, amplitude_residual_scale: float = 0.05, **kwargs: Any):
+    def __init__(self, amplitude_residual_scale: float = AMPLITUDE_RESIDUAL_SCALE, **kwargs: Any):
         self.amplitude_residual_scale = non_negative(
             "amplitude_residual_scale", amplitude_residual_scale
         )
