@@ -5,7 +5,7 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
-EXTRAS="${FROG_EXTRAS:-dev,train,plot,cluster}"
+EXTRAS="${FROG_EXTRAS:-dev,train,plot,cluster,zoo}"
 PY="${PYTHON:-python3}"
 
 # Headless rendering (MUJOCO_GL=egl) needs Mesa's EGL; install it from Debian if missing.
