@@ -28,7 +28,32 @@ MAX_CORRECTION: Final = 0.05
 so a corrected foothold stays outside the zones the planner kept it clear of."""
 
 
-class FootholdFeedback:
+def _number(arg: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
+        raise ValueError(f"{arg}={value!r} must be a number >= 0")
+    return float(value)
+
+
+def foothold_bias(obs: NDArray[np.float32]) -> NDArray[np.float64]:
+    """Each leg's averaged foothold error (m) from an observation with the feedback features
+    last (``feedback_obs=True``)."""
+    start = obs.shape[-1] - FEEDBACK_SIZE + _MEAN_START
+    return obs[start : start + 4].astype(np.float64)
+
+
+class _BiasFeedback:
+    """Shared part: the env id's ``feedback_obs`` and a gain; no state between steps."""
+
+    def __init__(self, name: str, gain: float) -> None:
+        self.name = name
+        self.gain = _number("gain", gain)
+        self.env_kwargs: dict[str, Any] = {"feedback_obs": True}
+
+    def reset(self, seed: int | None) -> None:
+        del seed
+
+
+class FootholdFeedback(_BiasFeedback):
     """Aim each leg's step against its foothold bias: residual = -gain x the leg's averaged
     foothold error, at most :data:`MAX_CORRECTION`.
 
@@ -44,24 +69,15 @@ class FootholdFeedback:
     def __init__(
         self, name: str = "foothold_feedback", gain: float = 1.0, cap: float = MAX_CORRECTION
     ) -> None:
-        for arg, value in (("gain", gain), ("cap", cap)):
-            if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
-                raise ValueError(f"{arg}={value!r} must be a number >= 0")
-        self.name = name
-        self.gain, self.cap = float(gain), float(cap)
-        self.env_kwargs: dict[str, Any] = {"feedback_obs": True}
-
-    def reset(self, seed: int | None) -> None:
-        del seed
+        super().__init__(name, gain)
+        self.cap = _number("cap", cap)
 
     def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
-        start = obs.shape[-1] - FEEDBACK_SIZE + _MEAN_START
-        bias = obs[start : start + 4].astype(np.float64)
-        step = np.clip(-self.gain * bias, -self.cap, self.cap)
+        step = np.clip(-self.gain * foothold_bias(obs), -self.cap, self.cap)
         return (step / STEP_RESIDUAL_SCALE).astype(np.float32)
 
 
-class AmplitudeFeedback:
+class AmplitudeFeedback(_BiasFeedback):
     """The same rule in the amplitude space: each leg's forward amplitude theta+ (eq. 7) is
     changed by -gain x its averaged foothold error / leg length, the small-angle foot travel
     of a hip rotation, at most one ``amplitude_residual_scale`` (0.05 rad, about 3.7 cm).
@@ -74,19 +90,10 @@ class AmplitudeFeedback:
     spec = "baselines.handwritten:AmplitudeFeedback"
 
     def __init__(self, name: str = "amplitude_feedback", gain: float = 1.0) -> None:
-        if isinstance(gain, bool) or not isinstance(gain, int | float) or not gain >= 0:
-            raise ValueError(f"gain={gain!r} must be a number >= 0")
-        self.name = name
-        self.gain = float(gain)
-        self.env_kwargs: dict[str, Any] = {"feedback_obs": True}
-
-    def reset(self, seed: int | None) -> None:
-        del seed
+        super().__init__(name, gain)
 
     def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
-        start = obs.shape[-1] - FEEDBACK_SIZE + _MEAN_START
-        bias = obs[start : start + 4].astype(np.float64)
-        theta = -self.gain * bias / LEG_LENGTH
+        theta = -self.gain * foothold_bias(obs) / LEG_LENGTH
         action = np.zeros((4, 2))
         action[:, 0] = np.clip(theta / AMPLITUDE_RESIDUAL_SCALE, -1.0, 1.0)
         return action.reshape(-1).astype(np.float32)
