@@ -10,6 +10,7 @@ trust, loaded with it, converted, loaded safely, acting exactly as ``PPO.load`` 
 from __future__ import annotations
 
 import base64
+import importlib.util
 import json
 import os
 import pickle
@@ -23,7 +24,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("rl_zoo3")
+# Never import rl_zoo3 here: importing it replaces gymnasium's TimeLimit for the whole
+# process (rl_zoo3.gym_patches adds "TimeLimit.truncated" to every info), which would change
+# what other test modules sharing this pytest worker see. The zoo runs in subprocesses.
+if importlib.util.find_spec("rl_zoo3") is None:
+    pytest.skip("rl_zoo3 is not installed (the zoo extra)", allow_module_level=True)
 yaml = pytest.importorskip("yaml")
 
 import gymnasium as gym  # noqa: E402
