@@ -7,7 +7,6 @@ injected into the zip's ``data`` entry, into ``vecnormalize.pkl`` and into ``pol
 
 from __future__ import annotations
 
-import base64
 import io
 import json
 import os
@@ -21,6 +20,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from hostile import Payload, inject_zip  # tests/hostile.py
 
 import frog_env  # noqa: F401  (registers the ids)
 from baselines import model_io
@@ -28,16 +28,6 @@ from baselines.policies import CROSS_ID, FOOTHOLD_ID, PolicyLoadError, SB3Policy
 
 ROOT = Path(__file__).resolve().parents[1]
 SAFE_FILES = (model_io.POLICY_JSON, model_io.POLICY_WEIGHTS, model_io.VECNORMALIZE_NPZ)
-
-
-class _Payload:
-    """Unpickling this runs ``open(marker, 'w')``: what a hostile model file would do."""
-
-    def __init__(self, marker: Path) -> None:
-        self.marker = marker
-
-    def __reduce__(self):
-        return (exec, (f"open({str(self.marker)!r}, 'w').write('pwned')",))
 
 
 @pytest.fixture(scope="module")
@@ -74,19 +64,6 @@ def _copy(src: Path, dst: Path, safe: bool = True) -> Path:
         for name in SAFE_FILES:
             (dst / name).unlink()
     return dst
-
-
-def _inject_zip(zip_path: Path, marker: Path) -> None:
-    """Replace the cloudpickled observation space in the zip's ``data`` by the payload."""
-    with zipfile.ZipFile(zip_path) as archive:
-        entries = {n: archive.read(n) for n in archive.namelist()}
-    data = json.loads(entries["data"])
-    blob = base64.b64encode(pickle.dumps(_Payload(marker))).decode()
-    data["observation_space"][":serialized:"] = blob
-    entries["data"] = json.dumps(data).encode()
-    with zipfile.ZipFile(zip_path, "w") as archive:
-        for name, raw in entries.items():
-            archive.writestr(name, raw)
 
 
 def _observations(n: int = 64) -> np.ndarray:
@@ -154,7 +131,7 @@ def test_payload_in_zip_data_is_real_and_never_run_by_default(
 ) -> None:
     marker = tmp_path / "marker"
     bare = _copy(clean_run, tmp_path / "bare", safe=False)
-    _inject_zip(bare / "model.zip", marker)
+    inject_zip(bare / "model.zip", marker)
     with pytest.raises(PolicyLoadError, match=r"model\.zip: only in SB3's pickle form") as err:
         load_policy(str(bare / "model.zip"))
     assert "\n" not in str(err.value) and "--trust-pickle" in str(err.value)
@@ -170,8 +147,8 @@ def test_payload_in_zip_with_safe_files_loads_the_safe_form(
 ) -> None:
     marker = tmp_path / "marker"
     run = _copy(clean_run, tmp_path / "run")
-    _inject_zip(run / "model.zip", marker)
-    (run / "vecnormalize.pkl").write_bytes(pickle.dumps(_Payload(marker)))
+    inject_zip(run / "model.zip", marker)
+    (run / "vecnormalize.pkl").write_bytes(pickle.dumps(Payload(marker)))
     policy = load_policy(str(run / "model.zip"))
     obs = _observations(16)
     assert np.array_equal(np.stack([policy.act(o) for o in obs]), _sb3_actions(clean_run, obs))
@@ -182,7 +159,7 @@ def test_payload_in_vecnormalize_pkl_refused(clean_run: Path, tmp_path: Path) ->
     marker = tmp_path / "marker"
     run = _copy(clean_run, tmp_path / "run")
     (run / "vecnormalize.npz").unlink()
-    (run / "vecnormalize.pkl").write_bytes(pickle.dumps(_Payload(marker)))
+    (run / "vecnormalize.pkl").write_bytes(pickle.dumps(Payload(marker)))
     with pytest.raises(PolicyLoadError, match=r"vecnormalize\.pkl: only in SB3's pickle form"):
         load_policy(str(run / "model.zip"))
     assert not marker.exists()
@@ -195,8 +172,8 @@ def test_payload_refused_even_with_a_space_mismatch(clean_run: Path, tmp_path: P
     marker = tmp_path / "marker"
     for safe in (True, False):
         run = _copy(clean_run, tmp_path / f"run{safe}", safe=safe)
-        _inject_zip(run / "model.zip", marker)
-        (run / "vecnormalize.pkl").write_bytes(pickle.dumps(_Payload(marker)))
+        inject_zip(run / "model.zip", marker)
+        (run / "vecnormalize.pkl").write_bytes(pickle.dumps(Payload(marker)))
         cfg = json.loads((run / "config.json").read_text())
         (run / "config.json").write_text(json.dumps({**cfg, "env_id": CROSS_ID}))
         with pytest.raises(PolicyLoadError):
@@ -209,7 +186,7 @@ def test_payload_in_policy_pt_refused(clean_run: Path, tmp_path: Path) -> None:
 
     marker = tmp_path / "marker"
     run = _copy(clean_run, tmp_path / "run")
-    torch.save({"x": _Payload(marker)}, run / "policy.pt")
+    torch.save({"x": Payload(marker)}, run / "policy.pt")
     with pytest.raises(PolicyLoadError, match=r"policy\.pt: cannot load the weights") as err:
         load_policy(str(run / "model.zip"))
     assert "\n" not in str(err.value)
@@ -219,8 +196,8 @@ def test_payload_in_policy_pt_refused(clean_run: Path, tmp_path: Path) -> None:
 def test_evaluate_cli_refuses_payload_without_running_it(clean_run: Path, tmp_path: Path) -> None:
     marker = tmp_path / "marker"
     bare = _copy(clean_run, tmp_path / "bare", safe=False)
-    _inject_zip(bare / "model.zip", marker)
-    (bare / "vecnormalize.pkl").write_bytes(pickle.dumps(_Payload(marker)))
+    inject_zip(bare / "model.zip", marker)
+    (bare / "vecnormalize.pkl").write_bytes(pickle.dumps(Payload(marker)))
     cmd = [sys.executable, "-m", "baselines.evaluate", "--policy", str(bare / "model.zip")]
     cmd += ["--suite", "flat", "--episodes", "1", "--out", str(tmp_path / "r.json")]
     env = {**os.environ, "MUJOCO_GL": "egl"}

@@ -9,7 +9,6 @@ trust, loaded with it, converted, loaded safely, acting exactly as ``PPO.load`` 
 
 from __future__ import annotations
 
-import base64
 import importlib.util
 import json
 import os
@@ -17,7 +16,6 @@ import pickle
 import shutil
 import subprocess
 import sys
-import zipfile
 from collections import OrderedDict
 from pathlib import Path
 
@@ -32,6 +30,7 @@ if importlib.util.find_spec("rl_zoo3") is None:
 yaml = pytest.importorskip("yaml")
 
 import gymnasium as gym  # noqa: E402
+from hostile import Payload, inject_zip  # noqa: E402  (tests/hostile.py)
 
 import frog_env  # noqa: E402, F401  (registers the ids)
 from baselines import model_io  # noqa: E402
@@ -42,16 +41,6 @@ ENV_NAME = "frog_env-FrogCrossFoothold-v0"
 FINAL = f"{ENV_NAME}.zip"
 SAFE_FILES = ("config.json", *(model_io.POLICY_JSON, model_io.POLICY_WEIGHTS))
 ENV = {**os.environ, "MUJOCO_GL": "egl"}
-
-
-class _Payload:
-    """Unpickling this runs ``open(marker, 'w')``: what a hostile model file would do."""
-
-    def __init__(self, marker: Path) -> None:
-        self.marker = marker
-
-    def __reduce__(self):
-        return (exec, (f"open({str(self.marker)!r}, 'w').write('pwned')",))
 
 
 @pytest.fixture(scope="module")
@@ -119,25 +108,11 @@ def _acts(policy: SB3Policy, obs: np.ndarray) -> np.ndarray:
     return np.stack([policy.act(o) for o in obs])
 
 
-def _inject_zip(zip_path: Path, marker: Path) -> None:
-    """Replace the cloudpickled observation space in the zip's ``data`` by the payload."""
-    with zipfile.ZipFile(zip_path) as archive:
-        entries = {n: archive.read(n) for n in archive.namelist()}
-    data = json.loads(entries["data"])
-    data["observation_space"][":serialized:"] = base64.b64encode(
-        pickle.dumps(_Payload(marker))
-    ).decode()
-    entries["data"] = json.dumps(data).encode()
-    with zipfile.ZipFile(zip_path, "w") as archive:
-        for name, raw in entries.items():
-            archive.writestr(name, raw)
-
-
 def _poison(run: Path, marker: Path) -> None:
     """Payloads in every pickle of the run: both model zips and ``vecnormalize.pkl``."""
     for name in (FINAL, model_io.ZOO_BEST):
-        _inject_zip(run / name, marker)
-    (run / ENV_NAME / "vecnormalize.pkl").write_bytes(pickle.dumps(_Payload(marker)))
+        inject_zip(run / name, marker)
+    (run / ENV_NAME / "vecnormalize.pkl").write_bytes(pickle.dumps(Payload(marker)))
 
 
 def _rewrite_yml(path: Path, edit) -> None:
