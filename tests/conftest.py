@@ -30,3 +30,16 @@ def make_env():
     yield _make
     for env in envs:
         env.close()
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _sb3_logs_in_pytest_tmp(tmp_path_factory: pytest.TempPathFactory):
+    """SB3 makes a logger folder for every ``learn`` without one (``/tmp/SB3-<time>``, even
+    with no output format); keep those of the tests in pytest's own temporary folder."""
+    old = os.environ.get("SB3_LOGDIR")
+    os.environ["SB3_LOGDIR"] = str(tmp_path_factory.mktemp("sb3_logs"))
+    yield
+    if old is None:
+        os.environ.pop("SB3_LOGDIR", None)
+    else:
+        os.environ["SB3_LOGDIR"] = old
