@@ -40,7 +40,11 @@ ROOT = Path(__file__).resolve().parents[1]
 ENV_NAME = "frog_env-FrogCrossFoothold-v0"
 FINAL = f"{ENV_NAME}.zip"
 SAFE_FILES = ("config.json", *(model_io.POLICY_JSON, model_io.POLICY_WEIGHTS))
-ENV = {**os.environ, "MUJOCO_GL": "egl"}
+
+
+def _env() -> dict[str, str]:
+    """The subprocesses' environment, read when they start (after conftest's SB3_LOGDIR)."""
+    return {**os.environ, "MUJOCO_GL": "egl"}
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +61,7 @@ def zoo_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     cmd += ["--gym-packages", "frog_env", "--conf-file", str(tmp / "tiny.yml"), "-n", "16"]
     cmd += ["--eval-freq", "8", "--eval-episodes", "1", "--seed", "0", "--device", "cpu"]
     cmd += ["-f", str(tmp / "logs"), "--log-interval", "-2"]
-    proc = subprocess.run(cmd, cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(cmd, cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
     run = tmp / "logs" / "ppo" / f"{ENV_NAME}_1"
     for name in (FINAL, model_io.ZOO_BEST, f"{ENV_NAME}/args.yml", f"{ENV_NAME}/config.yml"):
@@ -230,7 +234,7 @@ def test_evaluate_cli_refuses_zoo_pickles_then_runs_the_converted_run(
     out = tmp_path / "r.json"
     cmd = [sys.executable, "-m", "baselines.evaluate", "--policy", str(run), "--suite", "flat"]
     cmd += ["--episodes", "1", "--out", str(out)]
-    proc = subprocess.run(cmd, cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(cmd, cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=300)
     assert proc.returncode == 2, proc.stderr
     assert "only in SB3's pickle form" in proc.stderr and "Traceback" not in proc.stderr
     assert f"model_io convert {run} --trust-pickle" in proc.stderr
@@ -238,7 +242,7 @@ def test_evaluate_cli_refuses_zoo_pickles_then_runs_the_converted_run(
     clean = _copy(zoo_run, tmp_path / "clean")
     assert model_io.main(["convert", str(clean), "--trust-pickle"]) == 0
     cmd[cmd.index(str(run))] = str(clean)
-    proc = subprocess.run(cmd, cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(cmd, cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     results = json.loads(out.read_text())
     assert results["policy"]["name"] == clean.name and results["policy"]["spec"] == str(clean)
