@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from baselines.policies import AMPLITUDE_ID, FOOTHOLD_ID
 from frog_env.amplitude import AmplitudeConfig
+from frog_env.checks import non_negative
 from frog_env.envs.residual_v0 import AMPLITUDE_RESIDUAL_SCALE, STEP_RESIDUAL_SCALE
 from frog_env.feedback import FEEDBACK_PARTS, FEEDBACK_SIZE
 
@@ -26,12 +27,6 @@ LEG_LENGTH: Final = AmplitudeConfig().leg_length
 MAX_CORRECTION: Final = 0.05
 """Largest step correction (m) :class:`FootholdFeedback` makes: the planner's safety margin,
 so a corrected foothold stays outside the zones the planner kept it clear of."""
-
-
-def _number(arg: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
-        raise ValueError(f"{arg}={value!r} must be a number >= 0")
-    return float(value)
 
 
 def foothold_bias(obs: NDArray[np.float32]) -> NDArray[np.float64]:
@@ -46,7 +41,7 @@ class _BiasFeedback:
 
     def __init__(self, name: str, gain: float) -> None:
         self.name = name
-        self.gain = _number("gain", gain)
+        self.gain = non_negative("gain", gain)
         self.env_kwargs: dict[str, Any] = {"feedback_obs": True}
 
     def reset(self, seed: int | None) -> None:
@@ -70,7 +65,7 @@ class FootholdFeedback(_BiasFeedback):
         self, name: str = "foothold_feedback", gain: float = 1.0, cap: float = MAX_CORRECTION
     ) -> None:
         super().__init__(name, gain)
-        self.cap = _number("cap", cap)
+        self.cap = non_negative("cap", cap)
 
     def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
         step = np.clip(-self.gain * foothold_bias(obs), -self.cap, self.cap)

@@ -183,7 +183,7 @@ def test_footholdfeedback_aims_against_the_bias_and_is_capped() -> None:
     act = pol.act(obs)
     expected = np.array([0.02, -0.01, MAX_CORRECTION, -MAX_CORRECTION]) / STEP_RESIDUAL_SCALE
     assert np.allclose(act, expected)
-    with pytest.raises(ValueError, match=r"gain=-1 must be a number >= 0"):
+    with pytest.raises(ValueError, match=r"gain=-1 must be >= 0"):
         FootholdFeedback(gain=-1)
 
 
