@@ -6,6 +6,7 @@ Usage (from the repo root)::
     python -m baselines.leaderboard --config small        # a tiny run (tests, a minute)
     python -m baselines.leaderboard --skip-training       # re-evaluate existing runs only
     python -m baselines.leaderboard --render leaderboard.json   # rewrite the outputs only
+    python -m baselines.leaderboard --merge a/leaderboard.json b/leaderboard.json  # pieces
     python -m baselines.leaderboard --entry mine=runs/x/model.zip --entry mine=runs/y/model.zip
     python -m baselines.leaderboard --entry tuned=my_pkg.policies:TunedPolicy --only scripted
     python -m baselines.leaderboard --entry zoo=logs/ppo/frog_env-FrogCrossFoothold-v0_1
@@ -33,7 +34,9 @@ policy's results file is kept in ``<runs-dir>/eval/``, all of them in
 ``leaderboard.episodes.json.gz`` beside ``leaderboard.json``, so ``--render`` can recompute
 the figures, and a copy of the board goes to ``<runs-dir>/leaderboard.json``: if another run
 wrote the outputs in ``--out-dir`` meanwhile, they are not overwritten and this board is not
-lost. Trained models load from their safe files (``policy.json``, ``policy.pt``,
+lost. A board made in pieces (``--only``, other machines) is put together by ``--merge``
+(:mod:`baselines.board.merge`: same suites, episodes and code, evaluating nothing). Trained
+models load from their safe files (``policy.json``, ``policy.pt``,
 ``vecnormalize.npz``); ``--trust-pickle`` lets one found only in SB3's pickles load.
 """
 
@@ -63,6 +66,7 @@ from baselines.board.files import (
     render,
     write_board,
 )
+from baselines.board.merge import merge
 from baselines.board.publish import PublishError, publish_model
 from baselines.board.runs import ensure_runs
 from baselines.board.store import EpisodeStore, StoreError, evaluate_stored
@@ -162,6 +166,15 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="evaluate nothing: rewrite the outputs of this leaderboard.json into --out-dir "
         "(other options are ignored)",
+    )
+    p.add_argument(
+        "--merge",
+        metavar="LEADERBOARD_JSON",
+        nargs="+",
+        type=cli.utf8_json_file,
+        default=None,
+        help="evaluate nothing: merge boards that each ran some of the entries (same suites, "
+        "episodes and code; each with its episodes file beside it) into one in --out-dir",
     )
     p.add_argument(
         "--skip-training",
@@ -308,11 +321,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     cli.check_run_args(parser, args)
+    if args.merge is not None and args.render is not None:
+        parser.error("--merge and --render: give one of them")
     if args.render is not None:
         try:
             return render(Path(args.render), Path(args.out_dir))
         except (BoardError, WriteConflict) as err:
             parser.error(f"--render: {err}")
+    if args.merge is not None:
+        try:
+            return merge(
+                [Path(p) for p in args.merge],
+                Path(args.out_dir),
+                sys.argv[1:] if argv is None else argv,
+            )
+        except (BoardError, WriteConflict) as err:
+            parser.error(f"--merge: {err}")
     cfg = resolve_config(args)
     try:
         for s in cfg.suites:

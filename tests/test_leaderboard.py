@@ -307,6 +307,92 @@ def test_a_bad_board_overwrites_nothing(
         assert _snapshot(tmp_path) == before, match  # no output touched, no temp file left
 
 
+def _piece(board: dict, runs: dict, names: list[str], folder: Path, **config) -> Path:
+    """A board of only ``names`` (as ``--only`` would make), written with its episodes."""
+    cfg = {**board["config"], **config, "command": f"piece {' '.join(names)}"}
+    part = files.rebuild(
+        {"config": cfg, "entries": {n: board["entries"][n] for n in names}},
+        {n: runs[n] for n in names},
+    )
+    files.write_board(part, folder, None, files.episodes_blob({n: runs[n] for n in names}))
+    return folder / "leaderboard.json"
+
+
+def test_merging_the_pieces_of_a_board_gives_the_board_back(
+    tiny_board: tuple[Path, Path, str], tmp_path: Path
+) -> None:
+    _, out, _ = tiny_board
+    board = json.loads((out / "leaderboard.json").read_text())
+    runs = files.load_episodes_beside(board, out / "leaderboard.json")
+    assert runs is not None
+    learned = ["ppo_foothold", "ppo_amplitude", "ppo_scratch"]
+    first = _piece(board, runs, learned, tmp_path / "a", wall_time_s=10.0)
+    rest = [n for n in ENTRIES if n not in learned]
+    second = _piece(board, runs, rest, tmp_path / "b", wall_time_s=5.0)
+    assert json.loads(first.read_text())["paired"]["entries"] == {}  # no baseline in it
+    merged_dir = tmp_path / "merged"
+    argv = ["--merge", str(first), str(second), "--out-dir", str(merged_dir)]
+    assert lb.main(argv) == 0
+    got = json.loads((merged_dir / "leaderboard.json").read_text())
+    assert list(got["entries"]) == ENTRIES  # the board's order, whichever piece came first
+    assert got["entries"] == board["entries"] and got["paired"] == board["paired"]
+    cfg = got["config"]
+    assert cfg["wall_time_s"] == 15.0 and [p["entries"] for p in cfg["pieces"]] == [learned, rest]
+    assert cfg["command"].startswith("python -m baselines.leaderboard --merge")
+    assert "runs_dir" not in cfg and cfg["suite_episodes"] == board["config"]["suite_episodes"]
+    md = (merged_dir / "LEADERBOARD.md").read_text()
+    assert "merged from 2 boards, each made by:" in md
+    assert "`ppo_foothold`, `ppo_amplitude`, `ppo_scratch`: `piece ppo_foothold" in md
+    assert (merged_dir / files.EPISODES_FILE).is_file()
+    # the merged board renders to itself, from its own episodes
+    again = tmp_path / "again"
+    assert lb.main(["--render", str(merged_dir / "leaderboard.json"), "--out-dir", str(again)]) == 0
+    for name in ("leaderboard.json", "LEADERBOARD.md"):
+        assert (again / name).read_text() == (merged_dir / name).read_text(), name
+
+
+def test_merge_refuses_pieces_that_measured_different_things(
+    tiny_board: tuple[Path, Path, str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, out, _ = tiny_board
+    board = json.loads((out / "leaderboard.json").read_text())
+    runs = files.load_episodes_beside(board, out / "leaderboard.json")
+    assert runs is not None
+    good = _piece(board, runs, ["scripted", "blind"], tmp_path / "good")
+    other_code = json.loads(json.dumps(runs["random"]))
+    other_code[0]["config"]["code_digest"] = "0" * 64
+
+    def refused(second: Path, match: str, first: Path = good) -> None:
+        before = sorted(p.name for p in tmp_path.iterdir())
+        with pytest.raises(SystemExit) as exit_:
+            lb.main(["--merge", str(first), str(second), "--out-dir", str(tmp_path / "out")])
+        assert exit_.value.code == 2
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert err.startswith("python -m baselines.leaderboard: error: --merge:"), err
+        assert match in err, (match, err)
+        assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+
+    refused(_piece(board, runs, ["blind"], tmp_path / "twice"), "entry 'blind' is in both")
+    refused(
+        _piece(board, runs, ["random"], tmp_path / "seeds", train_seeds=[0, 1]),
+        "config.train_seeds=[0, 1] differs",
+    )
+    refused(
+        _piece(board, {**runs, "random": other_code}, ["random"], tmp_path / "code"),
+        "made by other code",
+    )
+    alone = tmp_path / "alone"
+    alone.mkdir()
+    (alone / "leaderboard.json").write_text((tmp_path / "seeds" / "leaderboard.json").read_text())
+    refused(alone / "leaderboard.json", "its episodes file is not beside it")
+    with pytest.raises(SystemExit):
+        lb.main(["--merge", str(good), "--out-dir", str(tmp_path / "out")])
+    assert "--merge needs at least 2 boards, got 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        lb.main(["--merge", str(good), str(good), "--render", str(good), "--out-dir", "x"])
+    assert "--merge and --render: give one of them" in capsys.readouterr().err
+
+
 def test_render_keeps_the_stored_figures_when_results_are_missing(
     tiny_board: tuple[Path, Path, str], tmp_path: Path
 ) -> None:

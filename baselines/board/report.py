@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import io
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any, Final
 
 import numpy as np
@@ -152,6 +152,7 @@ def markdown(board: Mapping[str, Any]) -> str:
         "```",
         cfg["command"],
         "```",
+        *_pieces_lines(cfg.get("pieces")),
         "",
         f"- date: {cfg['created']}",
         f"- machine: {m['platform']}, {m['cpu_count']} CPU(s) ({m['processor'] or m['machine']})",
@@ -238,6 +239,22 @@ def _paired_lines(
         smallest.append(f"{text} ({n_of[suite]} ep)")
     row = "| *smallest resolvable* | " + " | ".join(smallest) + " | |"
     return [*lines, row]
+
+
+def _pieces_lines(pieces: Sequence[Mapping[str, Any]] | None) -> list[str]:
+    """The pieces a merged board was made from (``--merge``): each one's command, entries,
+    date, machine and wall time; nothing for a board made in one run."""
+    if not pieces:
+        return []
+    lines = ["", f"merged from {len(pieces)} boards, each made by:", ""]
+    for piece in pieces:
+        m = piece["machine"]
+        lines += [
+            f"- {', '.join(f'`{n}`' for n in piece['entries'])}: `{piece['command']}` "
+            f"({piece['created']}; {m['platform']}, {m['cpu_count']} CPU(s); "
+            f"{piece['wall_time_s']:.0f} s)"
+        ]
+    return lines
 
 
 def _source_text(source: Mapping[str, Any] | None) -> str:
