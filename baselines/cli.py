@@ -75,6 +75,16 @@ def existing_file(text: str) -> str:
     return text
 
 
+def existing_dir(text: str) -> str:
+    """An argparse ``type``: the path of an existing, readable directory."""
+    path = Path(text)
+    if not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r}: no such directory")
+    if not os.access(path, os.R_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"{text!r} is not readable")
+    return text
+
+
 def utf8_json_file(text: str) -> str:
     """An argparse ``type``: an existing, readable UTF-8 file (its JSON is checked later)."""
     existing_file(text)

@@ -13,6 +13,7 @@ Usage (from the repo root)::
     python -m baselines.leaderboard --backend ray --ray-address auto --workers 32
     python -m baselines.leaderboard --episodes 20 --robust-episodes 100   # the defaults
     python -m baselines.leaderboard --publish-models baselines/models     # commit the models
+    python -m baselines.leaderboard --models baselines/models     # re-evaluate the committed ones
 
 This module is the command line; the parts are in :mod:`baselines.board`: the entries and
 configurations (:mod:`~baselines.board.entries`), the training runs of the learned entries
@@ -68,7 +69,7 @@ from baselines.board.files import (
 )
 from baselines.board.merge import merge
 from baselines.board.publish import PublishError, publish_model
-from baselines.board.runs import ensure_runs
+from baselines.board.runs import ensure_runs, published_runs
 from baselines.board.store import EpisodeStore, StoreError, evaluate_stored
 from baselines.evaluate import EXIT_INTERRUPTED, EvaluationFailed
 from baselines.policies import PolicyLoadError, load_policy
@@ -201,6 +202,15 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="model of each training run: its best validation checkpoint or its final one "
         "(default: the config's, best)",
+    )
+    p.add_argument(
+        "--models",
+        metavar="DIR",
+        type=cli.existing_dir,
+        default=None,
+        help="evaluate the learned entries' published models DIR/<entry>__seed<S>/ (e.g. "
+        "baselines/models, the board's own) instead of training them; a seed with no model "
+        "there is trained as usual",
     )
     p.add_argument("--trust-pickle", action="store_true", help=TRUST_PICKLE_HELP)
     p.add_argument(
@@ -344,6 +354,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as err:
         parser.error(f"--suites: {err}")
     entries = _entries(args, parser)
+    published: dict[str, dict[int, Path]] = {}
+    if args.models is not None:
+        try:
+            for e in entries:
+                if e.kind == "learned":
+                    published[e.name] = published_runs(e, cfg, Path(args.models))
+        except ValueError as err:
+            parser.error(str(err))
     runs_dir, out_dir = Path(args.runs_dir), Path(args.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     expect = output_states(out_dir)  # another run writing this board meanwhile: refused
@@ -356,7 +374,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     store = EpisodeStore(runs_dir)
     try:
-        board_entries, results = _evaluate_all(entries, cfg, args, store, progress)
+        board_entries, results = _evaluate_all(entries, cfg, args, store, progress, published)
         if args.publish_models is not None:
             _publish(board_entries, entries, Path(args.publish_models))
     except KeyboardInterrupt:
@@ -424,15 +442,21 @@ def _evaluate_all(
     args: argparse.Namespace,
     store: EpisodeStore,
     progress: bool,
+    published: Mapping[str, Mapping[int, Path]],
 ) -> tuple[dict[str, Any], dict[str, list[dict[str, Any]]]]:
-    """Train what is missing and evaluate every entry: board records and results by entry."""
+    """Train what is missing and evaluate every entry: board records and results by entry
+    (a learned entry's seeds in ``published`` from their published models, untrained)."""
     runs_dir = Path(args.runs_dir)
     board_entries: dict[str, Any] = {}
     results: dict[str, list[dict[str, Any]]] = {}
     for entry in entries:
         if entry.kind == "learned":
-            trained = ensure_runs(entry, cfg, runs_dir, args.skip_training, progress)
-            policies = [(f"seed{s}", str(p)) for s, p in trained]
+            found = published.get(entry.name, {})
+            rest = replace(cfg, train_seeds=tuple(s for s in cfg.train_seeds if s not in found))
+            trained = dict(found)
+            if rest.train_seeds:
+                trained.update(ensure_runs(entry, rest, runs_dir, args.skip_training, progress))
+            policies = [(f"seed{s}", str(trained[s])) for s in cfg.train_seeds if s in trained]
             if not policies:
                 warnings.warn(f"{entry.name}: no run to evaluate; left out", stacklevel=1)
                 continue

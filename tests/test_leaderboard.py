@@ -715,6 +715,50 @@ def test_published_models_load_and_the_board_renders_from_its_own_files(
     assert (again / files.EPISODES_FILE).read_bytes() == (out / files.EPISODES_FILE).read_bytes()
 
 
+def test_the_board_reevaluates_published_models_without_training(
+    tiny_board: tuple[Path, Path, str],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """--models DIR: the learned entries' published models are evaluated as they are (the
+    same episodes as the board that trained them); a seed with none there is trained."""
+    runs_dir, out, _ = tiny_board
+    models = tmp_path / "models"
+    publish.publish_model(str(runs_dir / "ppo_amplitude__seed0" / "best" / "model.zip"),
+                          models / "ppo_amplitude__seed0")  # fmt: skip
+    trained: list[tuple[str, tuple[int, ...]]] = []
+
+    def no_training(entry, cfg, *args):
+        trained.append((entry.name, cfg.train_seeds))
+        return []
+
+    monkeypatch.setattr(lb, "ensure_runs", no_training)
+    new_out = tmp_path / "out"
+    argv = [
+        "--config", "small", "--timesteps", "64", "--runs-dir", str(tmp_path / "runs"),
+        "--only", "scripted", "ppo_amplitude", "--out-dir", str(new_out), "--no-progress",
+        "--models", str(models),
+    ]  # fmt: skip
+    assert lb.main(argv) == 0 and trained == []
+    got = json.loads((new_out / "leaderboard.json").read_text())["entries"]["ppo_amplitude"]
+    want = json.loads((out / "leaderboard.json").read_text())["entries"]["ppo_amplitude"]
+    assert got["policies"][0]["spec"] == str(models / "ppo_amplitude__seed0")
+    assert got["suites"] == want["suites"]  # the same model, the same episodes
+    argv[argv.index("--timesteps") + 1] = "128"  # a board that would train it otherwise
+    with pytest.warns(UserWarning, match="was trained with other arguments .*timesteps=64"):
+        assert lb.main([*argv, "--train-seeds", "0", "1", "--out-dir", str(tmp_path / "o2")]) == 0
+    assert trained == [("ppo_amplitude", (1,))]  # only the seed without a published model
+    (models / "ppo_amplitude__seed0" / "config.json").write_text("{not json")
+    with pytest.raises(SystemExit):
+        lb.main(argv)
+    assert "--models: " in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        lb.main([*argv[:-1], str(tmp_path / "none")])
+    err = capsys.readouterr().err
+    assert "--models: " in err and "no such directory" in err
+
+
 def test_a_pickle_only_model_needs_trust_pickle(
     tiny_board: tuple[Path, Path, str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -152,3 +152,33 @@ def ensure_runs(
             continue
         out.append((seed, model))
     return out
+
+
+def published_runs(entry: Entry, cfg: Config, folder: Path) -> dict[int, Path]:
+    """``--models DIR``: {seed: DIR/<entry>__seed<S>} of the training seeds whose published
+    model (:mod:`baselines.board.publish`) is there, to evaluate instead of training; a
+    warning when one was trained with other arguments than this board would use."""
+    from train.config import parse_args
+
+    found: dict[int, Path] = {}
+    for seed in cfg.train_seeds:
+        model_dir = folder / f"{entry.name}__seed{seed}"
+        cfg_path = model_dir / RUN_CONFIG
+        if not cfg_path.is_file():
+            continue
+        try:
+            have = json.loads(cfg_path.read_text(encoding="utf-8")).get("args", {})
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError, AttributeError) as err:
+            raise ValueError(f"--models: {cfg_path}: unreadable ({err})") from None
+        want = asdict(parse_args(train_argv(entry, seed, model_dir, cfg)))
+        have, want = _comparable(have), _comparable(want)
+        diff = sorted(k for k in set(have) | set(want) if have.get(k) != want.get(k))
+        if diff:
+            warnings.warn(
+                f"{entry.name} seed {seed}: {model_dir} was trained with other arguments ("
+                + ", ".join(f"{k}={have.get(k)!r}" for k in diff)
+                + "); evaluated as it is",
+                stacklevel=2,
+            )
+        found[seed] = model_dir
+    return found
