@@ -15,6 +15,7 @@ import dataclasses
 import functools
 import math
 import types
+from collections.abc import Iterable
 from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 
 import numpy as np
@@ -118,8 +119,17 @@ def check_fields(obj: Any, label: str | None = None) -> None:
         _check(prefix + f.name, hints[f.name], getattr(obj, f.name))
 
 
+def check_non_negative(obj: Any, names: Iterable[str], label: str | None = None) -> None:
+    """:func:`non_negative` on each field ``names`` of the dataclass ``obj``: ValueError
+    ``"<label>.<field>=<value> must be ..."`` for the first that is not finite and >= 0."""
+    prefix = f"{type(obj).__name__ if label is None else label}."
+    for name in names:
+        non_negative(prefix + name, getattr(obj, name))
+
+
 __all__ = [
     "check_fields",
+    "check_non_negative",
     "flag",
     "integer",
     "is_real",
