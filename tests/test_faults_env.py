@@ -24,7 +24,16 @@ import frog_env  # noqa: F401
 from frog_env import intervals, terrain
 from frog_env.amplitude import AmplitudeConfig
 from frog_env.control import ControlConfig
-from frog_env.controller import ControllerConfig
+from frog_env.controller import (
+    ActuationConfig,
+    ControllerConfig,
+    GaitPlanConfig,
+    GroundSeekConfig,
+    HeadingConfig,
+    StanceConfig,
+    SwingConfig,
+    TrunkConfig,
+)
 from frog_env.cpg import CPGConfig
 from frog_env.envs.frog_cross_v0 import FrogCrossEnv
 from frog_env.envs.residual_v0 import FrogCrossAmplitudeEnv, FrogCrossFootholdEnv
@@ -445,15 +454,15 @@ CASES: list[tuple[str, Case, Any, Any]] = [
     # ---- config dataclasses
     (
         "controller-gain-bool",
-        lambda _t: dataclasses.replace(ControllerConfig(), heading_gain=True),
+        lambda _t: dataclasses.replace(HeadingConfig(), heading_gain=True),
         ValueError,
-        r"ControllerConfig\.heading_gain=True is not a number",
+        r"HeadingConfig\.heading_gain=True is not a number",
     ),
     (
         "controller-flag-str",
-        lambda _t: ControllerConfig(foothold_feedback="no"),
+        lambda _t: SwingConfig(foothold_feedback="no"),
         ValueError,
-        r"ControllerConfig\.foothold_feedback='no' must be True or False",
+        r"SwingConfig\.foothold_feedback='no' must be True or False",
     ),
     (
         "controller-int-float",
@@ -463,15 +472,21 @@ CASES: list[tuple[str, Case, Any, Any]] = [
     ),
     (
         "controller-literal",
-        lambda _t: ControllerConfig(stance_mode="fast"),
+        lambda _t: StanceConfig(stance_mode="fast"),
         ValueError,
-        r"ControllerConfig\.stance_mode='fast' must be one of",
+        r"StanceConfig\.stance_mode='fast' must be one of",
     ),
     (
         "controller-nested-dict",
         lambda _t: ControllerConfig(planner={}),
         ValueError,
         r"ControllerConfig\.planner=\{\} must be a PlannerConfig",
+    ),
+    (
+        "controller-nested-group-dict",
+        lambda _t: ControllerConfig(stance={}),
+        ValueError,
+        r"ControllerConfig\.stance=\{\} must be a StanceConfig",
     ),
     (
         "planner-level-tolerance-nan",
@@ -786,6 +801,13 @@ CONFIGS = (
     TerrainConfig,
     PerceptionConfig,
     ControllerConfig,
+    GaitPlanConfig,
+    HeadingConfig,
+    TrunkConfig,
+    StanceConfig,
+    GroundSeekConfig,
+    SwingConfig,
+    ActuationConfig,
     PlannerConfig,
     AmplitudeConfig,
     CPGConfig,

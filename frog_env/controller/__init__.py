@@ -29,22 +29,39 @@ One module per stage, each owning the state it writes:
 ``scripted``              the driver, :class:`ScriptedController`
 ========================  ===============================================================
 
-The extensions are documented in docs/paper-mapping.md. A residual can be added to the
-planner's S_i before amplitude adjustment (:meth:`ScriptedController.commit`): the hook of
-``FrogCrossFoothold-v0``; ``FrogCrossAmplitude-v0`` adds one to the amplitudes
-(``amplitude_residual``).
+The extensions are documented in docs/paper-mapping.md; their switches are grouped by the
+stage that reads them (:mod:`.config`), and ``ControllerConfig.paper()`` turns them all off.
+A residual can be added to the planner's S_i before amplitude adjustment
+(:meth:`ScriptedController.commit`): the hook of ``FrogCrossFoothold-v0``;
+``FrogCrossAmplitude-v0`` adds one to the amplitudes (``amplitude_residual``).
 """
 
 from __future__ import annotations
 
-from .config import ControllerConfig
+from .config import (
+    ActuationConfig,
+    ControllerConfig,
+    GaitPlanConfig,
+    GroundSeekConfig,
+    HeadingConfig,
+    StanceConfig,
+    SwingConfig,
+    TrunkConfig,
+)
 from .logs import FootholdLog, PeriodLog
 from .scripted import HOLD_PHASE_MARGIN, ScriptedController
 
 __all__ = [
     "HOLD_PHASE_MARGIN",
+    "ActuationConfig",
     "ControllerConfig",
     "FootholdLog",
+    "GaitPlanConfig",
+    "GroundSeekConfig",
+    "HeadingConfig",
     "PeriodLog",
     "ScriptedController",
+    "StanceConfig",
+    "SwingConfig",
+    "TrunkConfig",
 ]

@@ -3,10 +3,14 @@
 The CPG state and the amplitudes give each joint's target now and one control step ahead;
 their central differences are the desired velocity and acceleration, which the inverse
 dynamics (``frog_env.control``, the paper's section II-C) turns into feed-forward torques
-folded into the PD command. After a stop the legs are held where they stand.
+folded into the PD command. After a stop the legs are held where they stand. Its switches:
+:class:`ActuationConfig` (``ControllerConfig.actuation``).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -15,16 +19,51 @@ from numpy.typing import NDArray
 from frog_env import constants as C
 from frog_env import robot
 from frog_env.amplitude import Amplitudes
+from frog_env.checks import check_fields, check_non_negative
 from frog_env.control import InverseDynamics, actuator_command
 from frog_env.cpg import normalised
 from frog_env.joint_targets import joint_targets, joints_from_leg, leg_angles
 
-from .config import ControllerConfig
 from .oscillator import GaitCPG
 from .sensors import Sensors
 
+if TYPE_CHECKING:
+    from .config import ControllerConfig
+
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class ActuationConfig:
+    """The joint targets' start and the feed-forward's look-ahead (read by
+    :class:`Actuation`; ``quiet_gated_lift_off`` through the driver's ``quiet_lift_offs``).
+
+    Not switchable: the hold after a stop (:meth:`Actuation.hold`). The paper plans a stop
+    but says nothing of how the robot then stands, so there is no paper's variant to switch
+    to; the legs are held where they stand (the vertical pose it replaced is no closer to
+    the paper, and snapped loaded feet into the strip: docs/paper-mapping.md, section 5,
+    "Stop.")."""
+
+    start_ramp: float = 0.15
+    """Seconds over which the knee lift fades in at the start (s); 0: the full lift from
+    the first step (not in the paper)."""
+    quiet_gated_lift_off: bool = True
+    """Extension: while lift-offs are gated (a walk period or a stop), a stance leg whose
+    one-step look-ahead crosses into its swing is fed forward like a leg already held at
+    lift-off: the gate decides only in the next step, and the look-ahead's velocity and
+    acceleration kicked a foot the gate then kept on the ground. Trot periods are unchanged.
+    False: the look-ahead as in the paper's control (measured: docs/paper-mapping.md,
+    section 5, "Walk sequencing")."""
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        check_non_negative(self, ("start_ramp",))
+
+    @classmethod
+    def paper(cls) -> ActuationConfig:
+        """No knee-lift ramp at the start, the plain one-step look-ahead."""
+        return cls(start_ramp=0.0, quiet_gated_lift_off=False)
 
 
 class Actuation:
@@ -72,7 +111,8 @@ class Actuation:
         """Joint targets (rad) for CPG ``state`` at controller time ``t`` (s): the knee lift
         fades in over ``start_ramp``; ``stance_angle`` overrides the velocity-stance legs."""
         cfg = self.cfg
-        scale = 1.0 if cfg.start_ramp <= 0 else min(1.0, t / cfg.start_ramp)
+        ramp = cfg.actuation.start_ramp
+        scale = 1.0 if ramp <= 0 else min(1.0, t / ramp)
         return joint_targets(
             normalised(state),
             self.used_amplitudes(amps),

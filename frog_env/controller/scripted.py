@@ -102,7 +102,7 @@ class ScriptedController:
         self.planner.reset(feet_x)
         self.swing.reset(feet_x)
         self.trunk.x_ref = float(data.qpos[0])
-        if self.cfg.trot_stagger:
+        if self.cfg.gait_plan.trot_stagger:
             self.amplitudes.start_symmetric(
                 self.cfg.trot.duty_factor * self.cfg.planner.step_length
             )
@@ -168,8 +168,9 @@ class ScriptedController:
     @property
     def quiet_lift_offs(self) -> bool:
         """Whether a stance leg reaching lift-off gets no swing feed-forward now
-        (``quiet_gated_lift_off``, while lift-offs are gated: a walk period or a stop)."""
-        return self.cfg.quiet_gated_lift_off and (self.gating or self.stopping)
+        (``actuation.quiet_gated_lift_off``, while lift-offs are gated: a walk period or a
+        stop)."""
+        return self.cfg.actuation.quiet_gated_lift_off and (self.gating or self.stopping)
 
     @property
     def gating(self) -> bool:
@@ -210,7 +211,7 @@ class ScriptedController:
         if self.halted:
             return False
         if self._view is None or self._view.map is not fmap:
-            self._view = MapView(fmap, cfg.planner, cfg.zone_clamp)
+            self._view = MapView(fmap, cfg.planner, cfg.stance.zone_clamp)
         footholds = self.swing.footholds
         if self.gating and cfg.sequencer.hurry > 0.0:
             rate = self.gates.hurry(self.cpg, s, footholds, self.stance.velocity, self.trunk.v_cmd)
@@ -224,7 +225,7 @@ class ScriptedController:
         if gating:
             v_cmd = self.gates.walk_speed(self.cpg, self._events[1], s, footholds, v_cmd)
         brake = 1.0
-        if cfg.stance_brake > 0.0:
+        if cfg.stance.stance_brake > 0.0:
             # The leg about to lift off does not bear the trunk any more: the trunk may come
             # forward over it (that is what a stride waits for).
             brake = self.stance.brake(self.cpg, self.gates.next_in_turn() if gating else None)
@@ -284,7 +285,7 @@ class ScriptedController:
         # sweeps only.
         H = float(np.mean(steps))
         duty = (cfg.walk if plan.gait == "walk" else cfg.trot).duty_factor
-        if cfg.trot_stagger and self.planner.count == 1 and plan.gait == "trot":
+        if cfg.gait_plan.trot_stagger and self.planner.count == 1 and plan.gait == "trot":
             # Gait initiation: amplitudes (eqs 6-7) of a steady trot; only the first pair's
             # foothold is A/2 (retargeting lands it), so the eq. 6 split stays symmetric.
             H = float(cfg.planner.step_length)
@@ -292,7 +293,7 @@ class ScriptedController:
         else:
             self.amplitudes.plan(steps, H, duty)
         self.walk_period = plan.gait != "trot"
-        velocity_stance = cfg.velocity_stance(self.walk_period)
+        velocity_stance = cfg.stance.velocity_stance(self.walk_period)
         if not plan.stop:
             steer = self.heading.correct(s, self.walk_period)
             if not velocity_stance:
@@ -361,7 +362,7 @@ class ScriptedController:
             return self.actuation.hold(s)
         cfg = self.cfg
         stance_started, swing_started = self._events
-        velocity_stance = cfg.velocity_stance(self.walk_period)
+        velocity_stance = cfg.stance.velocity_stance(self.walk_period)
         planned = self.amplitudes.planned
         for i in np.nonzero(stance_started)[0]:
             leg = int(i)

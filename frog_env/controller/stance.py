@@ -10,24 +10,136 @@ reference. All stance legs then agree on where the trunk should be (no internal 
 rock the trunk onto a diagonal), and a foot that loses load stays over its anchor instead of
 drifting with the trunk; theta-_i is where the sweep has got to when the leg lifts off
 (eq. 6's k_H is the integral of the commanded speed over the stance).
+
+Its switches: :class:`StanceConfig` (``ControllerConfig.stance``) and
+:class:`GroundSeekConfig` (``ControllerConfig.seek``).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from frog_env import constants as C
+from frog_env.checks import check_fields, check_non_negative
 
-from .config import ControllerConfig
 from .map_view import MapView
 from .oscillator import GaitCPG
 from .sensors import Sensors
+
+if TYPE_CHECKING:
+    from .config import ControllerConfig
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 GROUND_SEEK_HEIGHT = 0.003
 """A stance foot more than this (m) above the ground is hanging (ground seeking)."""
+
+
+@dataclass(frozen=True)
+class StanceConfig:
+    """How theta-_i is chosen, and the anchored velocity stance's extensions (read by
+    :class:`StanceSweep`; ``zone_clamp`` also by the controller's
+    :class:`~frog_env.controller.map_view.MapView`)."""
+
+    stance_mode: Literal["planned", "walk_velocity"] = "walk_velocity"
+    """How theta-_i is chosen at touchdown. "planned": the period's eq. 6 value from the
+    planned previous amplitudes (the paper). "walk_velocity" (default, extension): in walk
+    periods the anchored velocity stance (:mod:`frog_env.controller.stance`), in trot periods
+    "planned"."""
+    anchor_lead: float = 0.03
+    """Largest distance (m) the anchored sweep's trunk reference may run ahead of the
+    measured trunk: the push the stance legs give it."""
+    anchor_lag: float = 0.06
+    """Largest distance (m) the reference may lag behind the measured trunk: a trunk that runs
+    ahead of it is braked by the stance legs, but not pulled back further than this."""
+    stop_anchor_lag: float = 0.12
+    """Extension: ``anchor_lag`` (m) while stopping, so the stance legs brake a trunk still
+    moving at the stop instead of letting it drag their reference along
+    (docs/paper-mapping.md, section 5, "Stop."). Equal to ``anchor_lag``: off."""
+    hold_landing: bool = True
+    """Extension (velocity stance): a foot whose swing has ended before it touched the
+    ground keeps its world x (and seeks the ground) instead of its leg angle, with which it
+    moves forward with the trunk and comes down ahead of its foothold."""
+    hold_landing_trot: bool = True
+    """Extension: in a trot period, a foot whose swing ends before it touches the ground,
+    with a forbidden interval (inflated by the planner's margin) within
+    ``hold_landing_reach`` ahead of it, takes the velocity stance for the rest of that
+    stance, so ``hold_landing`` keeps it at its world x until it lands; False: the planned
+    stance from touchdown on (measured: docs/paper-mapping.md, section 5)."""
+    hold_landing_reach: float = 0.2
+    """How far ahead of the foot (m) a zone makes ``hold_landing_trot`` act (unbounded, it
+    changed the flat-ground trot: docs/paper-mapping.md)."""
+    stance_brake: float = 0.06
+    """Extension (rad): in the velocity stance the commanded trunk speed fades to 0 as the
+    most swept-back stance leg comes within this angle of the amplitude bound. The clipped
+    leg otherwise stays put while the trunk keeps moving over it, the feet end up far behind
+    the hips and the robot tips. 0 disables it."""
+    zone_clamp: float = 0.02
+    """Extension (m): an anchored stance foot is never commanded into a forbidden interval
+    inflated by this; less than the planner's margin, so a foot at an inflated edge is
+    untouched. 0 disables it."""
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        check_non_negative(
+            self,
+            (
+                "anchor_lead",
+                "anchor_lag",
+                "stop_anchor_lag",
+                "hold_landing_reach",
+                "stance_brake",
+                "zone_clamp",
+            ),
+        )
+
+    @classmethod
+    def paper(cls) -> StanceConfig:
+        """The paper's planned eq. 6 stance in every period, and every velocity-stance
+        extension off (they act only in it, but each is off in its own right too)."""
+        base = cls()
+        return cls(
+            stance_mode="planned",
+            stop_anchor_lag=base.anchor_lag,
+            hold_landing=False,
+            hold_landing_trot=False,
+            stance_brake=0.0,
+            zone_clamp=0.0,
+        )
+
+    def velocity_stance(self, walk_period: bool) -> bool:
+        """Whether the stance legs follow the commanded trunk speed in a walk (True) or trot
+        (False) period (``stance_mode``)."""
+        return self.stance_mode == "walk_velocity" and walk_period
+
+
+@dataclass(frozen=True)
+class GroundSeekConfig:
+    """Extension: ground seeking of the velocity stance's hanging feet (read by
+    :meth:`StanceSweep.seek_ground`)."""
+
+    ground_seek: bool = True
+    """Extension: lengthen a stance leg whose foot hangs in the air
+    (:meth:`frog_env.controller.stance.StanceSweep.seek_ground`)."""
+    seek_rate: float = 0.15
+    """Lengthening speed (m/s) of a hanging stance leg."""
+    seek_relax_rate: float = 0.05
+    """Speed (m/s) at which the lengthening relaxes once the foot is loaded or swings."""
+    max_extension: float = 0.04
+    """Largest lengthening (m)."""
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        check_non_negative(self, ("seek_rate", "seek_relax_rate", "max_extension"))
+
+    @classmethod
+    def paper(cls) -> GroundSeekConfig:
+        """No ground seeking: the legs keep the stance knee flexion."""
+        return cls(ground_seek=False)
 
 
 class StanceSweep:
@@ -74,10 +186,10 @@ class StanceSweep:
         cfg = self.cfg
         tm = self.theta_minus.copy()
         airborne = (
-            cfg.hold_landing_trot
+            cfg.stance.hold_landing_trot
             and cfg.mode == "planner"
             and bool(sensors.forces[leg] <= C.CONTACT_THRESHOLD)
-            and self._zone_ahead(leg, sensors, view, cfg.hold_landing_reach)
+            and self._zone_ahead(leg, sensors, view, cfg.stance.hold_landing_reach)
         )
         self.velocity[leg] = velocity_period or airborne
         if not self.velocity[leg]:
@@ -123,7 +235,7 @@ class StanceSweep:
         if not sweeping.any():
             return 1.0
         room = float(np.min(self.angle[sweeping])) + cfg.amplitude.max_amplitude
-        return float(np.clip(room / cfg.stance_brake, 0.0, 1.0))
+        return float(np.clip(room / cfg.stance.stance_brake, 0.0, 1.0))
 
     def seek_ground(self, sensors: Sensors) -> None:
         """Extension: a foot that should carry load (velocity stance) but hangs in the air
@@ -134,14 +246,14 @@ class StanceSweep:
         In a statically supported walk the foot left hanging is exactly the one the next
         lift-off needs on the ground (``SequencerConfig``'s support check).
         """
-        cfg = self.cfg
-        if not cfg.ground_seek:
+        seek = self.cfg.seek
+        if not seek.ground_seek:
             return
         z = sensors.feet[:, 2] - C.FOOT_RADIUS
         seeking = (self._anchored | self._pending) & ~sensors.loaded & (z > GROUND_SEEK_HEIGHT)
-        rate = np.where(seeking, cfg.seek_rate, -cfg.seek_relax_rate)
+        rate = np.where(seeking, seek.seek_rate, -seek.seek_relax_rate)
         ext = self.extension + rate * self.dt
-        self.extension = np.clip(ext, 0.0, cfg.max_extension)
+        self.extension = np.clip(ext, 0.0, seek.max_extension)
 
     def sweep(
         self,
@@ -172,7 +284,7 @@ class StanceSweep:
         # pitched) holds its world x instead of its leg angle (``hold_landing``): with the
         # angle it travels with the trunk and comes down ahead of its foothold.
         pending = in_stance & self.velocity & ~self._had_contact
-        if not cfg.hold_landing:
+        if not cfg.stance.hold_landing:
             pending[:] = False
         t_stance = np.pi / cpg.cfg.omega_stance
         rate = 0.0 if stopping else steer / t_stance
@@ -185,9 +297,9 @@ class StanceSweep:
         self._pending = pending
         self._steer_acc = np.where(stance, self._steer_acc + rate * self.dt, 0.0)
         x = sensors.trunk_x
-        lag = cfg.stop_anchor_lag if stopping else cfg.anchor_lag
+        lag = cfg.stance.stop_anchor_lag if stopping else cfg.stance.anchor_lag
         self.x_des = float(
-            np.clip(self.x_des + max(v_cmd, 0.0) * self.dt, x - lag, x + cfg.anchor_lead)
+            np.clip(self.x_des + max(v_cmd, 0.0) * self.dt, x - lag, x + cfg.stance.anchor_lead)
         )
         hip_des = hips + (self.x_des - x) + self._steer_acc
         # A pending foot bears nothing: it is placed over its anchor from the measured hip.
@@ -209,7 +321,7 @@ class StanceSweep:
         changes its force), but a foot that loses load goes where it is commanded, up to
         ``anchor_lag`` ahead of its anchor, and a foot planned at an edge touched down again
         inside the zone. A foot anchored inside a zone is left alone."""
-        if self.cfg.zone_clamp <= 0.0 or view is None:
+        if self.cfg.stance.zone_clamp <= 0.0 or view is None:
             return offset
         out = offset.copy()
         for i in np.nonzero(held)[0]:

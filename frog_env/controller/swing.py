@@ -5,23 +5,64 @@ At lift-off, and again at every control step of the swing, each swinging leg's t
 world foothold given where the hip really is and how fast the trunk really moves (the loop
 is closed on reality, not on the plan). Stops and walks move the landing point itself: a
 stop lands a swing under its hip (clear of zones), a walk keeps it up with the trunk.
+Its switches: :class:`SwingConfig` (``ControllerConfig.swing``); the walk's ``follow_trunk``
+is the period planner's (``ControllerConfig.gait_plan``).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from frog_env import constants as C
 from frog_env.amplitude import Amplitudes
+from frog_env.checks import check_fields, check_non_negative
 
-from .config import ControllerConfig
 from .map_view import MapView
 from .oscillator import GaitCPG
 from .sensors import Sensors
 
+if TYPE_CHECKING:
+    from .config import ControllerConfig
+
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class SwingConfig:
+    """The swing retargeting (read by :class:`SwingRetarget`; ``stop_clear_of_zones`` also
+    by :meth:`~frog_env.controller.walk_gates.WalkGates.gate_stop`)."""
+
+    foothold_feedback: bool = True
+    """Retarget theta+ during each swing from the measured hip and trunk velocity (else the
+    planned eq. 7 amplitude is used open loop, as in the paper)."""
+    max_foothold_correction: float = 0.05
+    """Largest change (m) of a landing point, relative to the hip, made by the retargeting:
+    the foot stays near where eq. 7 puts it, so it keeps catching the trunk."""
+    max_foothold_correction_walk: float = 0.3
+    """The same bound in walk periods: three feet carry the trunk, so the swing foot may go
+    wherever the planner wants it (landing precisely at obstacle edges)."""
+    stop_clear_of_zones: bool = True
+    """Extension (session 11): a stop never swings a foot back across a zone. A leg about to
+    lift off whose stop swing would stays planted (``WalkGates.gate_stop``), a swing already
+    in the air that lifted off beyond such a zone steps in place
+    (:meth:`SwingRetarget.stop_foothold`); a foot that had just strided over a small mark
+    before the strip was otherwise sent back under its hip, into the mark
+    (docs/paper-mapping.md, section 5, "Stop."). False: every leg makes its stop swing, to
+    under its hip or behind the zone that point lies in."""
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        check_non_negative(self, ("max_foothold_correction", "max_foothold_correction_walk"))
+
+    @classmethod
+    def paper(cls) -> SwingConfig:
+        """The planned eq. 7-8 amplitudes open loop, and no stop rule about zones."""
+        return cls(foothold_feedback=False, stop_clear_of_zones=False)
 
 
 class SwingRetarget:
@@ -83,6 +124,8 @@ class SwingRetarget:
         if view is None:
             return hip_td
         target = view.stop_target(leg, hip_td)
+        if not self.cfg.swing.stop_clear_of_zones:
+            return target
         lift = float(self.lift_off_x[leg])
         return lift if view.crosses_back(leg, target, lift) else target
 
@@ -95,7 +138,7 @@ class SwingRetarget:
         momentum from a trot), and a foot set down far behind it cannot hold it."""
         cfg = self.cfg
         planned = float(self.footholds[leg])
-        floor = min(hip_td - cfg.follow_back, self.lift_off_x[leg] + cfg.planner.max_step)
+        floor = min(hip_td - cfg.gait_plan.follow_back, self.lift_off_x[leg] + cfg.planner.max_step)
         if planned >= floor or view is None:
             return
         edge = view.near_edge(leg, floor)
@@ -122,7 +165,7 @@ class SwingRetarget:
         gating, stopping, walk_period = phase
         cfg = self.cfg
         tp, u = self.theta_plus.copy(), self.u.copy()
-        if not cfg.foothold_feedback:
+        if not cfg.swing.foothold_feedback:
             tp[in_swing] = planned.theta_plus[in_swing]
             u[in_swing] = planned.u[in_swing]
             self.targets[in_swing] = self.footholds[in_swing]
@@ -130,13 +173,14 @@ class SwingRetarget:
             return
         L = cfg.amplitude.leg_length
         lim = np.sin(cfg.amplitude.max_amplitude)
-        lim_c = cfg.max_foothold_correction_walk if walk_period else cfg.max_foothold_correction
+        swing = cfg.swing
+        lim_c = swing.max_foothold_correction_walk if walk_period else swing.max_foothold_correction
         hips = sensors.hips_x
         t_swing = np.pi / cpg.cfg.omega_swing
         remaining = np.clip(t_swing - self._swing_time, 0.0, None)
         for i in np.nonzero(in_swing)[0]:
             hip_td = hips[i] + trunk_v * remaining[i]
-            if gating and cfg.follow_trunk > 0.0:
+            if gating and cfg.gait_plan.follow_trunk > 0.0:
                 self.follow_trunk(int(i), hip_td, view)
             target = self.footholds[i] if not stopping else self.stop_foothold(int(i), hip_td, view)
             self.targets[i] = target

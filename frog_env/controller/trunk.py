@@ -4,21 +4,64 @@ The paper's stance sweeps are planned once per period (eq. 6). In the velocity s
 stance leg instead moves its foot back at one commanded trunk speed ``v_cmd``: the period's
 ``H / T`` plus a feedback on the trunk's lag behind a reference that advances by H per
 period, replaced in a gated walk by the sequencer's speed, rate limited and braked when a
-stance leg nears its amplitude bound.
+stance leg nears its amplitude bound (:class:`TrunkConfig`, ``ControllerConfig.trunk``).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .config import ControllerConfig
+from frog_env.checks import check_fields, check_non_negative
+
+if TYPE_CHECKING:
+    from .config import ControllerConfig
+
+
+@dataclass(frozen=True)
+class TrunkConfig:
+    """The commanded trunk speed of the velocity stance and the trunk velocity filter (read
+    by :class:`TrunkCommand`; ``max_body_speed`` also caps the gated walk's speed in
+    :class:`~frog_env.controller.walk_gates.WalkGates`)."""
+
+    body_gain: float = 1.0
+    """Feedback gain (1/s) of the trunk position on the commanded stance speed."""
+    max_body_speed: float = 0.6
+    """Limit (m/s) of the commanded stance speed."""
+    max_body_error: float = 0.05
+    """The trunk position error (m) is clipped to this before the feedback gain."""
+    velocity_time_constant: float = 0.4
+    """Filter time constant (s) of the trunk velocity used to predict the hip at touchdown."""
+    max_trunk_accel: float = 0.6
+    """Extension (m/s^2): rate limit of the commanded trunk speed in walk periods, so the
+    stance legs brake the trunk from trot speed instead of stopping it dead (0: none)."""
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        check_non_negative(
+            self,
+            (
+                "body_gain",
+                "max_body_speed",
+                "max_body_error",
+                "velocity_time_constant",
+                "max_trunk_accel",
+            ),
+        )
+
+    @classmethod
+    def paper(cls) -> TrunkConfig:
+        """No rate limit of the trunk speed (``max_trunk_accel = 0``)."""
+        return cls(max_trunk_accel=0.0)
 
 
 class TrunkCommand:
     """Filtered trunk velocity, the period's H, the trunk reference and the speed command."""
 
     def __init__(self, cfg: ControllerConfig, dt: float) -> None:
-        self.cfg, self.dt = cfg, dt
+        self.cfg, self.dt = cfg.trunk, dt
         self.v = 0.0
         """Trunk x velocity (m/s), low-pass filtered (``velocity_time_constant``)."""
         self.H = 0.0

@@ -9,6 +9,8 @@ lets one leg go at a time, and keeps planted a foot whose stop swing would cross
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -16,10 +18,12 @@ from frog_env import constants as C
 from frog_env import sequencer
 from frog_env.cpg import gait_offsets
 
-from .config import ControllerConfig
 from .map_view import MapView
 from .oscillator import GaitCPG
 from .sensors import Sensors
+
+if TYPE_CHECKING:
+    from .config import ControllerConfig
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -114,7 +118,7 @@ class WalkGates:
             return v_nominal
         target, cap = self.trunk_target(leg, cpg, sensors, footholds)
         v = sequencer.walk_trunk_speed(v_nominal, sensors.trunk_x, target, cap, self.cfg.sequencer)
-        return float(min(v, self.cfg.max_body_speed))
+        return float(min(v, self.cfg.trunk.max_body_speed))
 
     # ---- gates ----------------------------------------------------------------------------
     def begin_step(self) -> None:
@@ -183,24 +187,28 @@ class WalkGates:
         stay planted for good (they count as having made their stop swing).
 
         A leg whose stop swing would carry its foot back across a zone
-        (:meth:`MapView.crosses_back`) stays planted: stepping back under its hip, or in
-        place far ahead of it, dropped it in the mark it had just strided over. In a walk
-        rhythm (sequencer on) any other lift-off waits until the other three feet are down,
-        one leg at a time: the walk's gates are off once the robot stops, and the legs they
-        had held at lift-off all went at once (docs/paper-mapping.md, section 5, "Stop.")."""
+        (:meth:`MapView.crosses_back`) stays planted (``SwingConfig.stop_clear_of_zones``):
+        stepping back under its hip, or in place far ahead of it, dropped it in the mark it
+        had just strided over. In a walk rhythm (sequencer on) any other lift-off waits until
+        the other three feet are down, one leg at a time: the walk's gates are off once the
+        robot stops, and the legs they had held at lift-off all went at once
+        (docs/paper-mapping.md, section 5, "Stop.")."""
         defer = np.zeros(C.N_LEGS, dtype=bool)
         planted = np.zeros(C.N_LEGS, dtype=bool)
         if not lift_offs.any():
             return defer, planted
         one_at_a_time = cpg.gait != "trot" and self.cfg.sequencer.enabled
+        plant = self.cfg.swing.stop_clear_of_zones
         in_swing = cpg.in_swing() & ~lift_offs
         loaded = sensors.down
         feet_x = sensors.feet_x
         t_swing = np.pi / cpg.cfg.omega_swing
         for i in np.nonzero(lift_offs)[0]:
             hip_td = float(sensors.hips_x[i]) + trunk_v * t_swing
-            if view is not None and view.crosses_back(
-                int(i), view.stop_target(int(i), hip_td), float(feet_x[i])
+            if (
+                plant
+                and view is not None
+                and view.crosses_back(int(i), view.stop_target(int(i), hip_td), float(feet_x[i]))
             ):
                 defer[i] = planted[i] = True
                 continue
