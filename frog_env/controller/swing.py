@@ -120,7 +120,8 @@ class SwingRetarget:
         behind the zone that point lies in (:meth:`MapView.stop_target`); at its lift-off x
         (in place) if a zone lies between it and that point: a foot that has just strided
         over a small mark ahead of the strip otherwise swung back across the mark and often
-        landed in it (docs/paper-mapping.md, section 5, "Stop.")."""
+        landed in it (docs/paper-mapping.md, section 5, "Stop."; the in-place rule is
+        ``SwingConfig.stop_clear_of_zones``)."""
         if view is None:
             return hip_td
         target = view.stop_target(leg, hip_td)
