@@ -1,6 +1,7 @@
 """The arguments of a PPO run: one frozen dataclass, its per-env defaults and its parser.
 
-Every field of :class:`Args` is a ``python -m train.ppo`` flag (``_`` -> ``-``). A field left
+Every field of :class:`Args` is a ``python -m train.ppo`` flag (``_`` -> ``-``; the fields
+every learner has come from :mod:`train.flags`, which also builds the parser). A field left
 ``None`` is filled from :data:`ENV_DEFAULTS` for the chosen env id (a flag given on the
 command line wins), because the three ids need very different budgets: one step of
 ``FrogCrossFoothold-v0`` is a whole gait period, one step of ``FrogCross-v0`` a 20 ms control
@@ -13,15 +14,28 @@ at the first multiple of it at or past ``timesteps``.
 from __future__ import annotations
 
 import argparse
-import json
-import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field
 from typing import Any, Final
 
-import gymnasium as gym
-
 from baselines.policies import AMPLITUDE_ID, CROSS_ID, FOOTHOLD_ID
-from train.envs import load_suites
+from train.flags import (
+    GAMMA,
+    GOAL_X,
+    NET_ARCH,
+    PER_ENV,
+    Rule,
+    RunArgs,
+    at_least,
+    check_env_and_suites,
+    check_rules,
+    finite,
+    flag,
+    non_negative,
+    parse_into,
+    positive,
+    shared,
+)
+from train.flags import build_parser as build_flag_parser
 
 TRAIN_ENV_KWARGS: Final = '{"fall_penalty": 300.0}'
 """Default ``--env-kwargs``: a fall costs 300 instead of the env's 50, more than the
@@ -72,42 +86,33 @@ ENV_DEFAULTS: Final[dict[str, dict[str, Any]]] = {
 """Per-id values of the fields left ``None``."""
 FALLBACK_DEFAULTS: Final = ENV_DEFAULTS[CROSS_ID]
 """Defaults of an id not in :data:`ENV_DEFAULTS`."""
-PER_ENV: Final = "per env id, see below"
-"""How ``--help`` shows the default of a field filled from :data:`ENV_DEFAULTS`."""
 
 
 def _flag(help_: str, default_text: str | None = None) -> dict[str, str]:
-    """Field metadata: the flag's help and, where the default is not the field's own value,
-    how ``--help`` should show it."""
-    return {"help": help_} if default_text is None else {"help": help_, "default": default_text}
+    """Field metadata of a PPO-only flag (:func:`train.flags.flag`)."""
+    return flag(help_, default_text)
 
 
 @dataclass(frozen=True)
-class Args:
+class Args(RunArgs):
     """Arguments of a PPO run (each field is a command-line flag, ``_`` -> ``-``)."""
 
-    env: str = field(default=FOOTHOLD_ID, metadata=_flag("gymnasium env id"))
-    timesteps: int | None = field(default=None, metadata=_flag("total env steps", PER_ENV))
-    seed: int = field(default=0, metadata=_flag("training seed (torch, PPO, layout draws)"))
-    out: str = field(default="", metadata=_flag("run folder", "runs/<env>__ppo__<seed>__<time>"))
-    suites: tuple[str, ...] = field(
-        default=("sparse", "dense", "ditch", "noisy"),
-        metadata=_flag("training layouts: the train split of these suites, mixed"),
-    )
-    eval_suites: tuple[str, ...] = field(
-        default=("sparse", "dense", "ditch", "noisy"),
-        metadata=_flag("validation-split suites of the periodic evaluation (round robin)"),
-    )
-    goal_x: float | None = field(
-        default=None,
-        metadata=_flag("goal line (m) of generated training/validation layouts", "the suite's, 8"),
-    )
-    n_envs: int = field(default=2, metadata=_flag("parallel envs (SubprocVecEnv if > 1)"))
+    ENV_DEFAULTS = ENV_DEFAULTS
+    FALLBACK_ID = CROSS_ID
+
+    env: str = shared("env")
+    timesteps: int | None = shared("timesteps")
+    seed: int = shared("seed", help_="training seed (torch, PPO, layout draws)")
+    out: str = shared("out", default_text="runs/<env>__ppo__<seed>__<time>")
+    suites: tuple[str, ...] = shared("suites")
+    eval_suites: tuple[str, ...] = shared("eval_suites")
+    goal_x: float | None = shared("goal_x")
+    n_envs: int = shared("n_envs")
     n_steps: int | None = field(default=None, metadata=_flag("PPO rollout length per env", PER_ENV))
     batch_size: int | None = field(default=None, metadata=_flag("PPO minibatch size", PER_ENV))
     n_epochs: int = field(default=10, metadata=_flag("PPO epochs per update"))
-    learning_rate: float | None = field(default=None, metadata=_flag("Adam learning rate", PER_ENV))
-    gamma: float = field(default=0.98, metadata=_flag("discount"))
+    learning_rate: float | None = shared("learning_rate")
+    gamma: float = shared("gamma")
     gae_lambda: float = field(default=0.95, metadata=_flag("GAE lambda"))
     clip_range: float = field(default=0.2, metadata=_flag("PPO clip range"))
     target_kl: float | None = field(
@@ -118,17 +123,9 @@ class Args:
     log_std_init: float | None = field(
         default=None, metadata=_flag("initial log std of actions", PER_ENV)
     )
-    net_arch: tuple[int, ...] = field(
-        default=(64, 64), metadata=_flag("hidden layers of the policy and value nets")
-    )
-    normalize: bool = field(default=True, metadata=_flag("VecNormalize obs and reward"))
-    zero_init_actor: bool = field(
-        default=True,
-        metadata=_flag(
-            "zero the last layer of the mean action, so the untrained policy's deterministic "
-            "action is 0: on the residual ids, the paper's controller exactly"
-        ),
-    )
+    net_arch: tuple[int, ...] = shared("net_arch")
+    normalize: bool = shared("normalize")
+    zero_init_actor: bool = shared("zero_init_actor")
     critic_warmup: int = field(
         default=0,
         metadata=_flag(
@@ -136,27 +133,10 @@ class Args:
             "the zero-initialised residual, is held still)"
         ),
     )
-    eval_freq: int | None = field(
-        default=None,
-        metadata=_flag("evaluate every N total steps, 0: only at start and end", PER_ENV),
-    )
-    eval_episodes: int | None = field(
-        default=None, metadata=_flag("validation episodes per evaluation", PER_ENV)
-    )
-    env_kwargs: str | None = field(
-        default=None, metadata=_flag("JSON dict of extra env kwargs", PER_ENV)
-    )
-    progress: bool = field(default=True, metadata=_flag("show a progress bar"))
-
-    def resolved(self) -> Args:
-        """A copy with every ``None`` field filled from :data:`ENV_DEFAULTS`."""
-        table = ENV_DEFAULTS.get(self.env, FALLBACK_DEFAULTS)
-        return replace(self, **{k: v for k, v in table.items() if getattr(self, k) is None})
-
-    @property
-    def extra_env_kwargs(self) -> dict[str, Any]:
-        """``env_kwargs`` parsed: the policy's own env settings (JSON object)."""
-        return dict(json.loads(self.env_kwargs))  # type: ignore[arg-type]
+    eval_freq: int | None = shared("eval_freq")
+    eval_episodes: int | None = shared("eval_episodes")
+    env_kwargs: str | None = shared("env_kwargs")
+    progress: bool = shared("progress")
 
     @property
     def rollout(self) -> int:
@@ -164,98 +144,40 @@ class Args:
         return int(self.n_steps) * self.n_envs  # type: ignore[arg-type]
 
 
-_CASTS: Final = {"int": int, "float": float, "str": str}
 POSITIVE_INTS: Final = ("timesteps", "n_envs", "n_steps", "batch_size", "n_epochs", "eval_episodes")
 """Fields that must be >= 1 once resolved."""
-
-
-def _default_text(f: Any) -> str:
-    if "default" in f.metadata:
-        return str(f.metadata["default"])
-    if isinstance(f.default, bool):
-        return f"--{'' if f.default else 'no-'}{f.name.replace('_', '-')}"
-    if isinstance(f.default, tuple):
-        return " ".join(str(v) for v in f.default)
-    return repr(f.default) if f.default == "" else str(f.default)
+RULES: Final[tuple[Rule, ...]] = (
+    *(at_least(name, 1) for name in POSITIVE_INTS),
+    positive("learning_rate"),
+    non_negative("target_kl", ">= 0 (0: no limit)"),
+    at_least("eval_freq", 0),
+    at_least("seed", 0),
+    at_least("critic_warmup", 0),
+    GAMMA,
+    ("gae_lambda", lambda v: 0 <= v <= 1, "in [0, 1]"),
+    positive("clip_range"),
+    non_negative("ent_coef"),
+    finite("log_std_init"),
+    GOAL_X,
+    NET_ARCH,
+)
+"""The range of every numeric flag, checked in this order (NaN breaks every rule)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``python -m train.ppo`` parser; each flag's help states its default once."""
-    parser = argparse.ArgumentParser(
+    return build_flag_parser(
+        Args,
         prog="python -m train.ppo",
         description="Train PPO (Stable-Baselines3, CPU) on a frog_env id, on the train split "
         "of the suites, choosing the best checkpoint on their validation split.",
-        epilog="Per-env defaults of the flags left unset (ENV_DEFAULTS): "
-        + "; ".join(
-            f"{env_id}: " + ", ".join(f"{k}={v}" for k, v in table.items())
-            for env_id, table in ENV_DEFAULTS.items()
-        ),
     )
-    for f in fields(Args):
-        flag = f"--{f.name.replace('_', '-')}"
-        kind = str(f.type).replace(" | None", "")
-        help_ = f"{f.metadata['help']} (default: {_default_text(f)})"
-        if kind.startswith("tuple"):
-            elem = _CASTS[kind.removeprefix("tuple[").split(",")[0]]
-            parser.add_argument(flag, nargs="+", type=elem, default=list(f.default), help=help_)
-        elif kind == "bool":
-            group = parser.add_mutually_exclusive_group()
-            group.add_argument(flag, dest=f.name, action="store_true", help=help_)
-            group.add_argument(
-                f"--no-{flag[2:]}",
-                dest=f.name,
-                action="store_false",
-                help=f"the opposite of {flag}",
-            )
-            parser.set_defaults(**{f.name: f.default})
-        else:
-            parser.add_argument(flag, type=_CASTS[kind], default=f.default, help=help_)
-    return parser
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
     """The resolved :class:`Args` of a command line (``parser.error`` on a bad value)."""
     parser = build_parser()
-    ns = parser.parse_args(argv)
-    values = {f.name: getattr(ns, f.name) for f in fields(Args)}
-    for name in ("suites", "eval_suites", "net_arch"):
-        values[name] = tuple(values[name])
-    args = Args(**values).resolved()
-    for name in POSITIVE_INTS:
-        if getattr(args, name) < 1:
-            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
-    if not 0 < args.learning_rate < math.inf:  # type: ignore[operator]
-        parser.error(f"--learning-rate must be > 0, got {args.learning_rate}")
-    if not 0 <= args.target_kl < math.inf:  # type: ignore[operator]
-        parser.error(f"--target-kl must be >= 0 (0: no limit), got {args.target_kl}")
-    if args.eval_freq < 0:  # type: ignore[operator]
-        parser.error(f"--eval-freq must be >= 0, got {args.eval_freq}")
-    if args.seed < 0:
-        parser.error(f"--seed must be >= 0, got {args.seed}")
-    if args.critic_warmup < 0:
-        parser.error(f"--critic-warmup must be >= 0, got {args.critic_warmup}")
-    for name, ok, rule in (
-        ("gamma", 0 < args.gamma <= 1, "in (0, 1]"),
-        ("gae_lambda", 0 <= args.gae_lambda <= 1, "in [0, 1]"),
-        ("clip_range", 0 < args.clip_range < math.inf, "> 0"),
-        ("ent_coef", 0 <= args.ent_coef < math.inf, ">= 0"),
-        ("log_std_init", math.isfinite(args.log_std_init), "finite"),  # type: ignore[arg-type]
-        ("goal_x", args.goal_x is None or 0 < args.goal_x < math.inf, "> 0"),
-        ("net_arch", min(args.net_arch) >= 1, "sizes >= 1"),
-    ):
-        if not ok:  # NaN fails every comparison, so it lands here too
-            parser.error(f"--{name.replace('_', '-')} must be {rule}, got {getattr(args, name)}")
-    if args.env not in gym.registry:
-        parser.error(f"--env {args.env!r} is not a registered gymnasium id")
-    try:
-        extra = json.loads(args.env_kwargs)  # type: ignore[arg-type]
-    except json.JSONDecodeError as err:
-        parser.error(f"--env-kwargs is not valid JSON ({err}): {args.env_kwargs!r}")
-    if not isinstance(extra, dict):
-        parser.error(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
-    try:
-        for suites in (args.suites, args.eval_suites):
-            load_suites(suites, args.goal_x)
-    except ValueError as err:
-        parser.error(str(err))
+    args = parse_into(Args, parser, argv)
+    check_rules(parser, args, RULES)
+    check_env_and_suites(parser, args)
     return args
