@@ -3,9 +3,11 @@
     python -m train.ppo --env frog_env/FrogCrossFoothold-v0 --timesteps 20000 --seed 0 \\
         --out runs/foothold_s0
 
-Reads top to bottom: arguments (:mod:`train.config`) -> environments (:mod:`train.envs`) ->
-model -> validation (:mod:`train.callbacks`) -> learn -> save (:mod:`train.run_folder`, which
-also describes the run folder). Training sees only the suites' ``train`` layouts and picks
+Reads top to bottom: arguments (:mod:`train.config`) -> run folder and environments
+(:mod:`train.runner`, :mod:`train.envs`) -> model -> validation, learning and saving
+(:func:`train.runner.learn_and_save`, :mod:`train.callbacks`, :mod:`train.run_folder`, which
+also describes the run folder); the off-policy learners share all but the model
+(:mod:`train.offpolicy`). Training sees only the suites' ``train`` layouts and picks
 its best checkpoint on their ``validation`` layouts, so the leaderboard's ``test`` split
 stays held out. Defaults per env id, their wall times and what the runs learnt:
 ``docs/training.md``.
@@ -13,23 +15,12 @@ stays held out. Defaults per env id, their wall times and what the runs learnt:
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from typing import Any
 
-from train.callbacks import Checkpoint, CriticWarmup, ValidationCallback
+from train.callbacks import CriticWarmup
 from train.config import parse_args
-from train.envs import load_suites, make_env
-from train.run_folder import (
-    BEST_DIR,
-    EVAL_DIR,
-    finish_config,
-    run_config,
-    save_checkpoint,
-    save_model,
-    write_config,
-    write_learning_curve,
-)
+from train.runner import learn_and_save, make_vec_envs, start_run
 
 
 def zero_mean_action(policy: Any) -> None:
@@ -50,33 +41,11 @@ def zero_mean_action(policy: Any) -> None:
 def main(argv: list[str] | None = None) -> Path:
     """Train; returns the run folder."""
     args = parse_args(argv)
-    import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import CallbackList, ProgressBarCallback
-    from stable_baselines3.common.logger import configure
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-    started = time.perf_counter()
-    torch.set_num_threads(1)
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    out = Path(args.out or f"runs/{args.env.split('/')[-1]}__ppo__{args.seed}__{stamp}")
-    out.mkdir(parents=True, exist_ok=True)
-    train_suites = load_suites(args.suites, args.goal_x)
-    eval_suites = load_suites(args.eval_suites, args.goal_x)
-    config = run_config(args, train_suites, eval_suites, argv)
-    write_config(out, config)  # no "finished" yet: an interrupted run is never taken as done
-
+    run = start_run(args, "ppo", argv)
     # Environments: the training mixture and the validation env, from disjoint layout splits.
-    extra = args.extra_env_kwargs
-    thunks = [
-        make_env(args.env, extra, train_suites, "train", "random", r) for r in range(args.n_envs)
-    ]
-    venv: Any = SubprocVecEnv(thunks) if args.n_envs > 1 else DummyVecEnv(thunks)
-    eval_env: Any = DummyVecEnv([make_env(args.env, extra, eval_suites, "validation", "cycle")])
-    if args.normalize:
-        venv = VecNormalize(venv, gamma=args.gamma)
-        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, gamma=args.gamma)
-
+    venv, eval_env = make_vec_envs(run)
     model = PPO(
         "MlpPolicy",
         venv,
@@ -96,55 +65,8 @@ def main(argv: list[str] | None = None) -> Path:
     )
     if args.zero_init_actor:
         zero_mean_action(model.policy)
-    model.set_logger(configure(str(out), ["csv", "tensorboard"]))
-
-    def keep_best(checkpoint: Checkpoint) -> None:
-        save_checkpoint(model, out / BEST_DIR, config, checkpoint)
-
-    validation = ValidationCallback(
-        eval_env,
-        n_eval_episodes=args.eval_episodes,  # type: ignore[arg-type]
-        # the callback is called once per vec-env step, i.e. every n_envs steps
-        eval_freq=max(args.eval_freq // args.n_envs, 1) if args.eval_freq else 0,  # type: ignore[operator]
-        total_timesteps=args.timesteps,  # type: ignore[arg-type]
-        rollout=args.rollout,
-        log_dir=out / EVAL_DIR,
-        on_new_best=keep_best,
-    )
-    callbacks: list[Any] = [validation]
-    if args.critic_warmup:
-        callbacks.append(CriticWarmup(args.critic_warmup))
-    if args.progress:
-        callbacks.append(ProgressBarCallback())
-    try:
-        model.learn(total_timesteps=args.timesteps, callback=CallbackList(callbacks))  # type: ignore[arg-type]
-        save_model(model, out, args.env)
-    finally:
-        venv.close()
-        eval_env.close()
-    rows = write_learning_curve(out)
-    config = finish_config(
-        config,
-        wall_time_s=time.perf_counter() - started,
-        timesteps_done=model.num_timesteps,
-        best=validation.best,
-    )
-    write_config(out, config)  # last: marks the run as finished
-    if rows:
-        first, last = rows[0], rows[-1]
-        print(
-            f"validation return {first['mean_return']:.2f} (t={first['timesteps']}) -> "
-            f"{last['mean_return']:.2f} (t={last['timesteps']}); success "
-            f"{first['success_rate']:.2f} -> {last['success_rate']:.2f}"
-        )
-    if validation.best is not None:
-        b = validation.best
-        print(
-            f"best validation checkpoint: t={b.timesteps}, success {b.success_rate:.2f}, "
-            f"return {b.mean_return:.2f} -> {out / BEST_DIR}"
-        )
-    print(f"run saved to {out} ({config['wall_time_s']:.0f} s)")
-    return out
+    callbacks = [CriticWarmup(args.critic_warmup)] if args.critic_warmup else []
+    return learn_and_save(model, run, venv, eval_env, rollout=args.rollout, callbacks=callbacks)
 
 
 if __name__ == "__main__":

@@ -4,12 +4,13 @@ Run folder (``--out``):
 
 ======================== ===============================================================
 config.json              ``args`` (resolved), ``env_id``, ``env_kwargs`` (the policy's own
-                         kwargs: ``--env-kwargs``), ``normalize``, the training and
+                         kwargs: ``--env-kwargs``), ``normalize``, ``algo`` (``ppo``,
+                         ``sac``, ``td3``: the ``train.<algo>`` module), the training and
                          validation suites, package ``versions``, ``source_digest``,
                          ``machine``, ``command``, ``created``; at the end ``wall_time_s``,
                          ``timesteps_done``, ``best_checkpoint`` and ``finished``; what
                          :func:`baselines.policies.load_sb3` reads
-model.zip                the final PPO model (SB3's format: a pickle)
+model.zip                the final model (SB3's format: a pickle)
 vecnormalize.pkl         VecNormalize observation/reward statistics (unless ``--no-normalize``)
 policy.json, policy.pt,  the same model and statistics in the form that loads without
 vecnormalize.npz         unpickling (:mod:`baselines.model_io`); what evaluation reads
@@ -65,27 +66,36 @@ def now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
-def command_line(argv: list[str] | None) -> str:
-    """The shell command that reproduces the run."""
-    return shlex.join(["python", "-m", "train.ppo", *(sys.argv[1:] if argv is None else argv)])
+def command_line(argv: list[str] | None, algo: str = "ppo") -> str:
+    """The shell command that reproduces the run (``python -m train.<algo> ...``)."""
+    argv = sys.argv[1:] if argv is None else argv
+    return shlex.join(["python", "-m", f"train.{algo}", *argv])
 
 
 def run_config(
-    args: Args, train_suites: list[Suite], eval_suites: list[Suite], argv: list[str] | None
+    args: Args | Any,
+    train_suites: list[Suite],
+    eval_suites: list[Suite],
+    argv: list[str] | None,
+    algo: str = "ppo",
 ) -> dict[str, Any]:
-    """What ``config.json`` holds at the start of a run (no ``finished`` yet)."""
+    """What ``config.json`` holds at the start of a run (no ``finished`` yet).
+
+    ``args``: the resolved arguments (a dataclass of :mod:`train.config` or
+    :mod:`train.offpolicy_config`); ``algo``: the learner's module name under ``train``,
+    which :func:`baselines.policies.load_sb3` reads to know the model's class."""
     return {
         "args": dataclasses.asdict(args),
         "env_id": args.env,
         "env_kwargs": args.extra_env_kwargs,
         "normalize": args.normalize,
-        "algo": "ppo",
+        "algo": algo,
         "train_suites": {s.name: s.to_dict() for s in train_suites},
         "eval_suites": {s.name: s.to_dict() for s in eval_suites},
         "versions": versions(),
         "source_digest": source_digest(),
         "machine": machine(),
-        "command": command_line(argv),
+        "command": command_line(argv, algo),
         "created": now(),
     }
 
@@ -116,7 +126,7 @@ def finished_reason(config: Mapping[str, Any]) -> str | None:
     """Why a run's ``config.json`` does not describe a finished run; ``None`` if it does.
 
     Finished: a ``finished`` timestamp and ``timesteps_done`` at least the requested
-    ``args.timesteps`` (PPO may overshoot to a whole rollout, never fall short).
+    ``args.timesteps`` (a learner may overshoot to a whole rollout, never fall short).
     """
     if not isinstance(config.get("finished"), str):
         return "training did not finish (no 'finished' in its config.json)"
