@@ -9,7 +9,9 @@ module writes, beside them, a form read with plain parsers only:
 ``policy.json``      algorithm, policy class and the keyword arguments that rebuild it
                      (net_arch, activation name, ortho_init, log_std_init, ...), the
                      observation and action spaces (shape, dtype, bounds), the env id
-``policy.pt``        the policy's ``state_dict``, read with ``torch.load(weights_only=True)``
+``policy.pt``        what acting needs, read with ``torch.load(weights_only=True)``: PPO/A2C:
+                     the policy's ``state_dict``; SAC/TD3: its actor's (``policy.actor``),
+                     the critics and target networks left out
 ``vecnormalize.npz`` the VecNormalize statistics as arrays (obs and return running mean, var,
                      count; clip_obs, clip_reward, epsilon, gamma, norm_obs, norm_reward),
                      read with ``np.load(allow_pickle=False)``
@@ -48,8 +50,19 @@ SB3_MODEL: Final = "model.zip"
 SB3_VECNORMALIZE: Final = "vecnormalize.pkl"
 FORMAT: Final = "frog_env-policy/1"
 """``policy.json``'s ``format``: bumped when a field changes meaning."""
-ALGORITHMS: Final = ("PPO", "A2C")
-"""Algorithms whose policy is SB3's ``ActorCriticPolicy`` (``MlpPolicy``)."""
+POLICY_CLASSES: Final = {
+    "PPO": "ActorCriticPolicy",
+    "A2C": "ActorCriticPolicy",
+    "SAC": "SACPolicy",
+    "TD3": "TD3Policy",
+}
+"""The SB3 algorithms this module exports and loads, and the policy class (SB3's
+``MlpPolicy``) each one must have."""
+ALGORITHMS: Final = tuple(POLICY_CLASSES)
+ACTOR_ONLY: Final = ("SAC", "TD3")
+"""Algorithms whose safe form holds only the actor (``policy.actor``): prediction reads
+nothing else, and the loader rebuilds the actor alone (SB3's ``sac.policies.Actor`` or
+``td3.policies.Actor``, whose ``predict`` squashes and rescales as the full policy does)."""
 ACTIVATIONS: Final = (
     "Tanh",
     "ReLU",
@@ -78,6 +91,9 @@ POLICY_KWARGS: Final = (
     "features_extractor_class",
 )
 """The ``policy_kwargs`` of ``policy.json``: what rebuilding an ``ActorCriticPolicy`` needs."""
+ACTOR_KWARGS: Final = ("net_arch", "activation_fn", "normalize_images", "features_extractor_class")
+"""The ``policy_kwargs`` of a SAC/TD3 ``policy.json``: what rebuilding the actor needs
+(``net_arch``: the actor's hidden layers)."""
 TOP_KEYS: Final = (
     "format",
     "algorithm",
@@ -196,28 +212,62 @@ def box_to_json(space: Any, what: str) -> dict[str, Any]:
     }
 
 
-def _policy_kwargs(policy: Any) -> dict[str, Any]:
-    import torch.nn as nn
+def _sb3_policy_class(algorithm: str) -> type:
+    """SB3's ``MlpPolicy`` class of ``algorithm`` (one of :data:`ALGORITHMS`)."""
     from stable_baselines3.common.policies import ActorCriticPolicy
-    from stable_baselines3.common.torch_layers import FlattenExtractor
+    from stable_baselines3.sac.policies import SACPolicy
+    from stable_baselines3.td3.policies import TD3Policy
 
-    if type(policy) is not ActorCriticPolicy:
-        raise ModelFileError(
-            f"policy: only SB3's ActorCriticPolicy (MlpPolicy) can be exported, got "
-            f"{type(policy).__name__}"
-        )
-    act = policy.activation_fn
+    classes = {"ActorCriticPolicy": ActorCriticPolicy, "SACPolicy": SACPolicy}
+    return {**classes, "TD3Policy": TD3Policy}[POLICY_CLASSES[algorithm]]
+
+
+def algorithm_of(model: Any) -> str:
+    """The SB3 algorithm ``model`` is (one of :data:`ALGORITHMS`; a subclass counts as its
+    SB3 base, e.g. ``train.offpolicy.WarmSAC`` as SAC); ModelFileError for any other."""
+    for cls in type(model).__mro__:
+        if cls.__name__ in ALGORITHMS and cls.__module__.startswith("stable_baselines3."):
+            return cls.__name__
+    raise ModelFileError(f"model: {type(model).__name__} is not one of {', '.join(ALGORITHMS)}")
+
+
+def _activation_name(act: Any, where: str) -> str:
+    """The ``torch.nn`` name of an activation class (ModelFileError if not one of ours)."""
+    import torch.nn as nn
+
     if not (
         isinstance(act, type) and act.__name__ in ACTIVATIONS and getattr(nn, act.__name__) is act
     ):
         raise ModelFileError(
-            f"policy: activation_fn {act!r} is not one of {', '.join(ACTIVATIONS)}"
+            f"{where}: activation_fn {act!r} is not one of {', '.join(ACTIVATIONS)}"
         )
+    return act.__name__
+
+
+def _check_flatten_extractor(policy: Any) -> None:
+    """ModelFileError unless the policy's features extractor is a plain FlattenExtractor."""
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
     if policy.features_extractor_class is not FlattenExtractor or policy.features_extractor_kwargs:
         raise ModelFileError(
             f"policy: features_extractor_class {policy.features_extractor_class.__name__} "
             f"(kwargs {policy.features_extractor_kwargs}) is not FlattenExtractor without kwargs"
         )
+
+
+def _policy_kwargs(policy: Any, algorithm: str) -> dict[str, Any]:
+    """The ``policy_kwargs`` of ``policy.json`` for ``algorithm``'s policy, checked to be
+    one this module rebuilds exactly (class, activation, extractor, no gSDE)."""
+    expected = _sb3_policy_class(algorithm)
+    if type(policy) is not expected:
+        raise ModelFileError(
+            f"policy: only SB3's {expected.__name__} (MlpPolicy) can be exported for "
+            f"{algorithm}, got {type(policy).__name__}"
+        )
+    _check_flatten_extractor(policy)
+    if algorithm in ACTOR_ONLY:
+        return _actor_kwargs(policy.actor)
+    act = _activation_name(policy.activation_fn, "policy")
     if policy.use_sde:
         raise ModelFileError("policy: use_sde=True (gSDE) policies are not supported")
     net_arch = policy.net_arch
@@ -227,13 +277,34 @@ def _policy_kwargs(policy: Any) -> dict[str, Any]:
         net_arch = [int(n) for n in net_arch]
     return {
         "net_arch": net_arch,
-        "activation_fn": act.__name__,
+        "activation_fn": act,
         "ortho_init": bool(policy.ortho_init),
         "log_std_init": float(policy.log_std_init),
         "share_features_extractor": bool(policy.share_features_extractor),
         "normalize_images": bool(policy.normalize_images),
         "features_extractor_class": "FlattenExtractor",
     }
+
+
+def _actor_kwargs(actor: Any) -> dict[str, Any]:
+    """The ``policy_kwargs`` that rebuild a SAC/TD3 actor (its own hidden layers)."""
+    if getattr(actor, "use_sde", False):
+        raise ModelFileError("policy: use_sde=True (gSDE) policies are not supported")
+    return {
+        "net_arch": [int(n) for n in actor.net_arch],
+        "activation_fn": _activation_name(actor.activation_fn, "policy.actor"),
+        "normalize_images": bool(actor.normalize_images),
+        "features_extractor_class": "FlattenExtractor",
+    }
+
+
+def prediction_state(state: Mapping[str, Any], algorithm: str) -> dict[str, Any]:
+    """The part of an SB3 policy's ``state_dict`` that acting needs, as ``policy.pt``
+    holds it: all of it for PPO/A2C; for SAC/TD3 the actor's tensors (``actor.*``, the
+    prefix removed; not ``actor_target``, the critics or their targets)."""
+    if algorithm not in ACTOR_ONLY:
+        return dict(state)
+    return {k.removeprefix("actor."): v for k, v in state.items() if k.startswith("actor.")}
 
 
 def stats_from_vecnormalize(vec_normalize: Any) -> NormStats:
@@ -288,7 +359,8 @@ def export_policy(
 ) -> list[Path]:
     """Write ``policy.pt``, ``vecnormalize.npz`` (if normalised) and ``policy.json`` to ``folder``.
 
-    ``model``: an SB3 PPO/A2C model with an ``MlpPolicy``; ``vec_normalize``: its
+    ``model``: an SB3 PPO/A2C/SAC/TD3 model with an ``MlpPolicy`` (of SAC and TD3 only the
+    actor is written: :func:`prediction_state`); ``vec_normalize``: its
     ``VecNormalize`` (default: ``model.get_vec_normalize_env()``, None if it has none);
     ``env_id``: recorded in ``policy.json`` and checked against the run's ``config.json`` at
     load time. Each file is written atomically and ``policy.json`` last, so a folder holding
@@ -297,13 +369,11 @@ def export_policy(
     import stable_baselines3 as sb3
     import torch
 
-    algorithm = type(model).__name__
-    if algorithm not in ALGORITHMS:
-        raise ModelFileError(f"model: {algorithm} is not one of {', '.join(ALGORITHMS)}")
+    algorithm = algorithm_of(model)
     if env_id is not None and not isinstance(env_id, str):
         raise TypeError(f"env_id must be a str or None, got {env_id!r}")
     policy = model.policy
-    kwargs = _policy_kwargs(policy)
+    kwargs = _policy_kwargs(policy, algorithm)
     spaces = {
         "observation_space": box_to_json(policy.observation_space, "observation_space"),
         "action_space": box_to_json(policy.action_space, "action_space"),
@@ -312,7 +382,8 @@ def export_policy(
         vec_normalize = model.get_vec_normalize_env()
     out = Path(folder)
     written: list[Path] = []
-    state = {k: v.detach().cpu().clone() for k, v in policy.state_dict().items()}
+    acting = prediction_state(policy.state_dict(), algorithm)
+    state = {k: v.detach().cpu().clone() for k, v in acting.items()}
     check_finite_weights(state, "model.policy")
     buf = io.BytesIO()
     torch.save(state, buf)
@@ -326,7 +397,7 @@ def export_policy(
     doc = {
         "format": FORMAT,
         "algorithm": algorithm,
-        "policy_class": "ActorCriticPolicy",
+        "policy_class": POLICY_CLASSES[algorithm],
         "policy_kwargs": kwargs,
         **spaces,
         "env_id": env_id,
@@ -420,22 +491,19 @@ def _read_box(doc: Any, path: Path, key: str) -> BoxSpace:
     return BoxSpace(tuple(shape), doc["dtype"], bounds[0], bounds[1])
 
 
-def _read_policy_kwargs(doc: Any, path: Path) -> dict[str, Any]:
+def _layers(v: Any) -> bool:
+    """A list of positive layer sizes."""
+    return isinstance(v, list) and all(_is_int(n) and n > 0 for n in v)
+
+
+def _read_shared_kwargs(doc: Any, path: Path, keys: Sequence[str]) -> None:
+    """Checks of the ``policy_kwargs`` keys every policy class has: exactly ``keys``, a
+    known activation, ``normalize_images`` a bool, the FlattenExtractor."""
     _require(isinstance(doc, dict), path, "'policy_kwargs' must be a JSON object")
     _require(
-        set(doc) == set(POLICY_KWARGS),
+        set(doc) == set(keys),
         path,
-        f"'policy_kwargs' must have exactly the keys {', '.join(POLICY_KWARGS)}",
-    )
-    arch = doc["net_arch"]
-
-    def layers(v: Any) -> bool:
-        return isinstance(v, list) and all(_is_int(n) and n > 0 for n in v)
-
-    ok = layers(arch) or (isinstance(arch, dict) and set(arch) == {"pi", "vf"})
-    ok = ok and (not isinstance(arch, dict) or all(layers(v) for v in arch.values()))
-    _require(
-        ok, path, f"policy_kwargs.net_arch {arch!r} is not [ints] or {{'pi': [...], 'vf': [...]}}"
+        f"'policy_kwargs' must have exactly the keys {', '.join(keys)}",
     )
     act = doc["activation_fn"]
     _require(
@@ -443,7 +511,29 @@ def _read_policy_kwargs(doc: Any, path: Path) -> dict[str, Any]:
         path,
         f"policy_kwargs.activation_fn {act!r} is not one of {', '.join(ACTIVATIONS)}",
     )
-    for name in ("ortho_init", "share_features_extractor", "normalize_images"):
+    _require(
+        isinstance(doc["normalize_images"], bool),
+        path,
+        f"policy_kwargs.normalize_images {doc['normalize_images']!r} is not true/false",
+    )
+    fec = doc["features_extractor_class"]
+    _require(
+        fec == "FlattenExtractor",
+        path,
+        f"policy_kwargs.features_extractor_class {fec!r} is not 'FlattenExtractor'",
+    )
+
+
+def _read_policy_kwargs(doc: Any, path: Path) -> dict[str, Any]:
+    """An ``ActorCriticPolicy``'s ``policy_kwargs``, checked."""
+    _read_shared_kwargs(doc, path, POLICY_KWARGS)
+    arch = doc["net_arch"]
+    ok = _layers(arch) or (isinstance(arch, dict) and set(arch) == {"pi", "vf"})
+    ok = ok and (not isinstance(arch, dict) or all(_layers(v) for v in arch.values()))
+    _require(
+        ok, path, f"policy_kwargs.net_arch {arch!r} is not [ints] or {{'pi': [...], 'vf': [...]}}"
+    )
+    for name in ("ortho_init", "share_features_extractor"):
         _require(
             isinstance(doc[name], bool),
             path,
@@ -455,12 +545,14 @@ def _read_policy_kwargs(doc: Any, path: Path) -> dict[str, Any]:
         path,
         f"policy_kwargs.log_std_init {lsi!r} is not a finite number",
     )
-    fec = doc["features_extractor_class"]
-    _require(
-        fec == "FlattenExtractor",
-        path,
-        f"policy_kwargs.features_extractor_class {fec!r} is not 'FlattenExtractor'",
-    )
+    return dict(doc)
+
+
+def _read_actor_kwargs(doc: Any, path: Path) -> dict[str, Any]:
+    """A SAC/TD3 actor's ``policy_kwargs`` (:data:`ACTOR_KWARGS`), checked."""
+    _read_shared_kwargs(doc, path, ACTOR_KWARGS)
+    arch = doc["net_arch"]
+    _require(_layers(arch), path, f"policy_kwargs.net_arch {arch!r} is not a list of ints > 0")
     return dict(doc)
 
 
@@ -478,15 +570,17 @@ def read_policy_config(path: str | Path) -> PolicyConfig:
         f"policy config must have exactly the keys {', '.join(TOP_KEYS)}",
     )
     _require(doc["format"] == FORMAT, path, f"format {doc['format']!r} is not {FORMAT!r}")
+    algorithm = doc["algorithm"]
     _require(
-        doc["algorithm"] in ALGORITHMS,
+        isinstance(algorithm, str) and algorithm in ALGORITHMS,
         path,
-        f"algorithm {doc['algorithm']!r} is not one of {', '.join(ALGORITHMS)}",
+        f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}",
     )
     _require(
-        doc["policy_class"] == "ActorCriticPolicy",
+        doc["policy_class"] == POLICY_CLASSES[algorithm],
         path,
-        f"policy_class {doc['policy_class']!r} is not 'ActorCriticPolicy'",
+        f"policy_class {doc['policy_class']!r} is not {POLICY_CLASSES[algorithm]!r} "
+        f"(the policy of {algorithm})",
     )
     env_id = doc["env_id"]
     _require(
@@ -505,12 +599,21 @@ def read_policy_config(path: str | Path) -> PolicyConfig:
         path,
         f"normalization {norm!r} is not null or {VECNORMALIZE_NPZ!r}",
     )
+    read_kwargs = _read_actor_kwargs if algorithm in ACTOR_ONLY else _read_policy_kwargs
+    action_space = _read_box(doc["action_space"], path, "action_space")
+    bounded = all(math.isfinite(v) for v in (*action_space.low, *action_space.high))
+    _require(
+        algorithm not in ACTOR_ONLY or bounded,
+        path,
+        f"action_space: {algorithm}'s actor squashes its actions into the bounds, which must "
+        f"be finite",
+    )
     return PolicyConfig(
-        algorithm=doc["algorithm"],
+        algorithm=algorithm,
         policy_class=doc["policy_class"],
-        policy_kwargs=_read_policy_kwargs(doc["policy_kwargs"], path),
+        policy_kwargs=read_kwargs(doc["policy_kwargs"], path),
         observation_space=_read_box(doc["observation_space"], path, "observation_space"),
-        action_space=_read_box(doc["action_space"], path, "action_space"),
+        action_space=action_space,
         env_id=env_id,
         weights=doc["weights"],
         normalization=norm,
@@ -534,9 +637,10 @@ def load_weights(path: str | Path) -> dict[str, Any]:
     return dict(state)
 
 
-def sb3_zip_weights(path: str | Path) -> dict[str, Any]:
+def sb3_zip_weights(path: str | Path, algorithm: str = "PPO") -> dict[str, Any]:
     """The policy state dict inside SB3's ``model.zip`` (its ``policy.pth`` entry), read with
-    ``torch.load(weights_only=True)``; the zip's pickled ``data`` entry is never opened."""
+    ``torch.load(weights_only=True)``; the zip's pickled ``data`` entry is never opened.
+    ``algorithm`` only names the model in an error."""
     import torch
 
     path = Path(path)
@@ -546,7 +650,7 @@ def sb3_zip_weights(path: str | Path) -> dict[str, Any]:
     except Exception as err:
         first = str(err).strip().splitlines()[0] if str(err).strip() else ""
         raise ModelFileError(
-            f"{path}: cannot load the SB3 PPO model ({type(err).__name__}: {first})"
+            f"{path}: cannot load the SB3 {algorithm} model ({type(err).__name__}: {first})"
         ) from err
     _require(isinstance(state, dict), path, "policy.pth is not a state dict")
     return dict(state)
@@ -607,22 +711,53 @@ def load_norm_stats(path: str | Path, obs_shape: Sequence[int]) -> NormStats:
 
 
 def build_policy(config: PolicyConfig, state: Mapping[str, Any], weights_path: Path) -> Any:
-    """An SB3 ``ActorCriticPolicy`` rebuilt from ``config`` with the weights ``state`` (cpu,
-    eval mode); ModelFileError naming ``weights_path`` if a key or shape differs."""
+    """The module that acts, rebuilt from ``config`` with the weights ``state`` (cpu, eval
+    mode): an SB3 ``ActorCriticPolicy`` (PPO/A2C) or the SAC/TD3 actor; ModelFileError
+    naming ``weights_path`` if a key or shape differs. Either one's ``predict`` gives the
+    actions of the trained model's ``predict``."""
     import torch.nn as nn
-    from stable_baselines3.common.policies import ActorCriticPolicy
-    from stable_baselines3.common.torch_layers import FlattenExtractor
 
     kw = dict(config.policy_kwargs)
     kw["activation_fn"] = getattr(nn, kw["activation_fn"])
-    kw["features_extractor_class"] = FlattenExtractor
-    policy = ActorCriticPolicy(
-        config.observation_space.to_gym(),
-        config.action_space.to_gym(),
-        lambda _: 0.0,  # lr schedule: not needed to act
-        **kw,
+    obs_space, action_space = config.observation_space.to_gym(), config.action_space.to_gym()
+    if config.algorithm in ACTOR_ONLY:
+        policy = _build_actor(config.algorithm, obs_space, action_space, kw)
+    else:
+        from stable_baselines3.common.policies import ActorCriticPolicy
+        from stable_baselines3.common.torch_layers import FlattenExtractor
+
+        kw["features_extractor_class"] = FlattenExtractor
+        # the lr schedule is not needed to act
+        policy = ActorCriticPolicy(obs_space, action_space, lambda _: 0.0, **kw)
+    _load_exact(policy, state, weights_path)
+    policy.set_training_mode(False)
+    return policy
+
+
+def _build_actor(algorithm: str, obs_space: Any, action_space: Any, kw: dict[str, Any]) -> Any:
+    """SB3's SAC or TD3 actor (``sac.policies.Actor``, ``td3.policies.Actor``) with a
+    FlattenExtractor, as SB3's ``MlpPolicy`` makes it (SAC without gSDE)."""
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+    from stable_baselines3.sac.policies import Actor as SACActor
+    from stable_baselines3.td3.policies import Actor as TD3Actor
+
+    extractor = FlattenExtractor(obs_space)
+    cls = SACActor if algorithm == "SAC" else TD3Actor
+    return cls(
+        obs_space,
+        action_space,
+        net_arch=list(kw["net_arch"]),
+        features_extractor=extractor,
+        features_dim=extractor.features_dim,
+        activation_fn=kw["activation_fn"],
+        normalize_images=kw["normalize_images"],
     )
-    ours = policy.state_dict()
+
+
+def _load_exact(module: Any, state: Mapping[str, Any], weights_path: Path) -> None:
+    """Load ``state`` into ``module`` when its keys and shapes are exactly the module's;
+    ModelFileError naming ``weights_path`` and the first tensor that differs."""
+    ours = module.state_dict()
     missing = [k for k in ours if k not in state]
     extra = [k for k in state if k not in ours]
     if missing:
@@ -638,9 +773,7 @@ def build_policy(config: PolicyConfig, state: Mapping[str, Any], weights_path: P
             weights_path,
             f"tensor {k!r} has shape {got}, the net needs {tuple(v.shape)}",
         )
-    policy.load_state_dict(state, strict=True)
-    policy.set_training_mode(False)
-    return policy
+    module.load_state_dict(state, strict=True)
 
 
 # --------------------------------------------------------------------------- rl-zoo3 runs
@@ -891,18 +1024,45 @@ def zoo_run_config(model: ZooModel, config: ZooConfig) -> dict[str, Any]:
     }
 
 
-def load_trusted_sb3(zip_path: Path, vn_path: Path | None) -> tuple[Any, Any | None]:
-    """SB3's PPO ``model.zip`` and, if ``vn_path``, its pickled VecNormalize. UNPICKLES
-    both: only for files the caller trusts (``--trust-pickle``)."""
-    from stable_baselines3 import PPO
+RUN_ALGOS: Final = {"ppo": "PPO", "a2c": "A2C", "sac": "SAC", "td3": "TD3"}
+"""A run's ``config.json`` ``algo`` (``train.<algo>``) -> the SB3 algorithm."""
+
+
+def sb3_algorithm_class(algorithm: str) -> Any:
+    """SB3's class of ``algorithm`` (one of :data:`ALGORITHMS`)."""
+    import stable_baselines3 as sb3
+
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"algorithm={algorithm!r} is not one of {', '.join(ALGORITHMS)}")
+    return getattr(sb3, algorithm)
+
+
+def run_algorithm(cfg: Mapping[str, Any], cfg_path: Path) -> str:
+    """The SB3 algorithm of a run from its ``config.json``'s ``algo`` (PPO when absent, as
+    in runs from before off-policy training); ModelFileError for any other value."""
+    algo = cfg.get("algo", "ppo")
+    _require(
+        isinstance(algo, str) and algo in RUN_ALGOS,
+        cfg_path,
+        f"algo {algo!r} is not one of {', '.join(RUN_ALGOS)}",
+    )
+    return RUN_ALGOS[algo]
+
+
+def load_trusted_sb3(
+    zip_path: Path, vn_path: Path | None, algorithm: str = "PPO"
+) -> tuple[Any, Any | None]:
+    """SB3's ``algorithm`` ``model.zip`` and, if ``vn_path``, its pickled VecNormalize.
+    UNPICKLES both: only for files the caller trusts (``--trust-pickle``)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
+    # Schedules are not needed to act, and may not unpickle across versions.
     custom = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
     try:
-        model = PPO.load(zip_path, device="cpu", custom_objects=custom)
+        model = sb3_algorithm_class(algorithm).load(zip_path, device="cpu", custom_objects=custom)
     except Exception as err:
         raise ModelFileError(
-            f"{zip_path}: cannot load the SB3 PPO model ({type(err).__name__}: {err})"
+            f"{zip_path}: cannot load the SB3 {algorithm} model ({type(err).__name__}: {err})"
         ) from err
     if vn_path is None:
         return model, None
@@ -946,12 +1106,13 @@ def convert_zoo_model(model: ZooModel, config: ZooConfig) -> list[Path]:
 
 def convert_folder(folder: str | Path) -> list[Path]:
     """Export the safe files of the SB3 model in ``folder`` (``model.zip``, and
-    ``vecnormalize.pkl`` if present). UNPICKLES both: only for a folder you trust."""
+    ``vecnormalize.pkl`` if present), of the algorithm its ``config.json`` names (``algo``:
+    ppo, sac, td3; PPO without one). UNPICKLES both: only for a folder you trust."""
     folder = Path(folder)
     zip_path = folder / SB3_MODEL
     if not zip_path.is_file():
         raise ModelFileError(f"{zip_path}: model file not found")
-    env_id = None
+    env_id, algorithm = None, "PPO"
     cfg_path = folder / "config.json"
     if cfg_path.is_file():
         try:
@@ -959,13 +1120,17 @@ def convert_folder(folder: str | Path) -> list[Path]:
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
             raise ModelFileError(f"{cfg_path}: unreadable run config: {err}") from err
         env_id = cfg.get("env_id") if isinstance(cfg, dict) else None
+        if isinstance(cfg, dict):
+            algorithm = run_algorithm(cfg, cfg_path)
         if isinstance(cfg, dict) and cfg.get("normalize") is True:
             if not (folder / SB3_VECNORMALIZE).is_file():
                 raise ModelFileError(
                     f"{folder / SB3_VECNORMALIZE}: missing (normalize=true in {cfg_path})"
                 )
     vn_path = folder / SB3_VECNORMALIZE
-    model, vec_normalize = load_trusted_sb3(zip_path, vn_path if vn_path.is_file() else None)
+    model, vec_normalize = load_trusted_sb3(
+        zip_path, vn_path if vn_path.is_file() else None, algorithm
+    )
     return export_policy(
         model, folder, vec_normalize, env_id=env_id if isinstance(env_id, str) else None
     )
@@ -988,7 +1153,8 @@ def build_parser() -> argparse.ArgumentParser:
     conv.add_argument(
         "run_dir",
         type=Path,
-        help="run folder of train.ppo (its best/ checkpoint too) or of rl_zoo3.train "
+        help="run folder of train.ppo, train.sac or train.td3 (its best/ checkpoint too) or "
+        "of rl_zoo3.train "
         "(logs/ppo/<env>_<n>: its final, best_model and checkpoint models)",
     )
     conv.add_argument(

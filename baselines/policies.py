@@ -9,8 +9,9 @@ is reset with the episode's seed, and maps an observation to an action.
 * ``"scripted"``: the paper's controller, ``FrogCrossFoothold-v0`` with a zero residual;
 * ``"blind"``: the same env with ``planner_mode="blind"`` (CPG trot, no planner);
 * ``"random"``: uniform residuals in [-1, 1]^4 on ``FrogCrossFoothold-v0``, seeded per episode;
-* a trained SB3 PPO model: the path of its ``model.zip``, ``policy.json`` or run folder, which
-  holds ``config.json`` (``env_id``, ``env_kwargs``, ``normalize``) and the safe form of
+* a trained SB3 model (PPO, or SAC/TD3 of ``train.sac``/``train.td3``): the path of its
+  ``model.zip``, ``policy.json`` or run folder, which holds ``config.json`` (``env_id``,
+  ``env_kwargs``, ``normalize``, ``algo``) and the safe form of
   :mod:`baselines.model_io` (``policy.json``, ``policy.pt`` and, if ``normalize`` is true,
   ``vecnormalize.npz``). Nothing is unpickled: SB3's own ``model.zip`` and
   ``vecnormalize.pkl`` alone are refused unless ``trust_pickle=True`` (see :func:`load_sb3`);
@@ -116,8 +117,9 @@ class RandomResidualPolicy:
 class SB3Policy:
     """A trained SB3 policy acting in a plain gym env, with its VecNormalize statistics.
 
-    ``model``: an ``ActorCriticPolicy`` rebuilt from the safe form, or an unpickled SB3 model
-    (``trust_pickle``); ``vecnorm``: :class:`baselines.model_io.NormStats` or a VecNormalize.
+    ``model``: an ``ActorCriticPolicy`` or SAC/TD3 actor rebuilt from the safe form, or an
+    unpickled SB3 model (``trust_pickle``); ``vecnorm``: :class:`baselines.model_io.NormStats`
+    or a VecNormalize.
     The observation is normalised with ``vecnorm.normalize_obs`` (frozen statistics,
     ``training=False``) before ``model.predict(..., deterministic=True)``.
     """
@@ -357,8 +359,10 @@ def _load_safe(
         if not weights_path.is_file():
             raise PolicyLoadError(f"{weights_path}: missing (named by {json_path})")
         state = model_io.load_weights(weights_path)
-        if zip_path.is_file():
-            theirs = model_io.sb3_zip_weights(zip_path)
+        if zip_path.is_file():  # of SAC/TD3, its actor (policy.pt holds no more)
+            theirs = model_io.prediction_state(
+                model_io.sb3_zip_weights(zip_path, pcfg.algorithm), pcfg.algorithm
+            )
             same = theirs.keys() == state.keys() and all(
                 torch.equal(theirs[k], state[k]) for k in state
             )
@@ -407,9 +411,8 @@ def _load_safe(
 
 
 def _load_pickled(files: _RunFiles, cfg: Mapping[str, Any], name: str | None) -> SB3Policy:
-    """SB3's own files, unpickled: only under ``trust_pickle``."""
-    from stable_baselines3 import PPO
-
+    """SB3's own files, unpickled: only under ``trust_pickle``; the class is the run's
+    ``algo`` (:func:`baselines.model_io.run_algorithm`)."""
     env_id, env_kwargs = cfg["env_id"], dict(cfg.get("env_kwargs", {}))
     model_path, zip_path, vn_path = files.spec, files.zip_path, files.pkl_path
     if not zip_path.is_file():
@@ -419,15 +422,9 @@ def _load_pickled(files: _RunFiles, cfg: Mapping[str, Any], name: str | None) ->
             f"{vn_path}: missing; the model {model_path} was trained with VecNormalize "
             f"(normalize=true in {files.cfg_path}) and cannot run without its statistics"
         )
-    # Schedules are not needed to act, and may not unpickle across versions.
-    custom = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
     try:
-        model = PPO.load(zip_path, device="cpu", custom_objects=custom)
-    except Exception as err:  # zip, pickle, torch errors alike
-        raise PolicyLoadError(
-            f"{zip_path}: cannot load the SB3 PPO model ({type(err).__name__}: {err})"
-        ) from err
-    try:
+        algorithm = model_io.run_algorithm(cfg, files.cfg_path)
+        model, _ = model_io.load_trusted_sb3(zip_path, None, algorithm)
         model_io.check_finite_weights(model.policy.state_dict(), zip_path)
     except model_io.ModelFileError as err:
         raise PolicyLoadError(str(err)) from err
