@@ -87,6 +87,30 @@ def test_other_figures_mean_or_iqm_across_seeds() -> None:
     assert math.isnan(empty["mean"]) and empty["n_seeds"] == 0
 
 
+def test_seeds_of_the_same_episodes_share_their_episode_resample() -> None:
+    """Three seeds that ran the same episodes are not three times the evidence: identical
+    seeds get exactly the one seed's interval (resampled separately, it was sqrt(3)
+    narrower), and a seed's NaN episodes stay out of its own mean only."""
+    rng = np.random.default_rng(1)
+    values = rng.normal(3.0, 1.0, size=100).tolist()
+    one = figures.value_figure([values])
+    same = figures.value_figure([values, values, values])
+    assert same["interval"] == "two-level bootstrap, same episodes"
+    assert same["mean"] == pytest.approx(one["mean"])
+    assert same["ci95"] == pytest.approx(one["ci95"])
+    other = rng.normal(3.0, 1.0, size=100)
+    mixed = figures.value_figure([values, other.tolist(), values])
+    independent = figures._independent_replicates(
+        [np.asarray(values), other, np.asarray(values)], 2000, 0
+    )
+    width = mixed["ci95"][1] - mixed["ci95"][0]
+    assert width > np.subtract(*np.quantile(independent, [0.975, 0.025]))
+    holes = [*values[:-1], math.nan]
+    with_nan = figures.value_figure([holes, holes])
+    assert with_nan["mean"] == pytest.approx(np.mean(values[:-1]))
+    assert all(math.isfinite(x) for x in with_nan["ci95"])
+
+
 def test_a_flag_is_not_read_as_a_number_outside_the_rates() -> None:
     res = {"episodes": [{"suite": "a", "index": 0, "success": 1, "speed": True}]}
     with pytest.raises(ValueError, match="success=1 must be true or false"):

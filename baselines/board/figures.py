@@ -38,15 +38,19 @@ from baselines.board.entries import BASELINE, FIGURES, RATE_FIGURES
 from baselines.formatting import as_float
 from baselines.results_io import load_results
 
-STATISTICS: Final = "exact-1"
+STATISTICS: Final = "exact-2"
 """Which statistics a board's figures hold (``board["config"]["statistics"]``); a board
-without the key holds the percentile-bootstrap figures of earlier versions."""
+without the key holds the percentile-bootstrap figures of earlier versions, ``exact-1``
+the two-level bootstrap that resampled each seed's episodes separately."""
+KNOWN_STATISTICS: Final = ("exact-1", STATISTICS)
+"""The versions a board may hold (re-rendering one recomputes it with :data:`STATISTICS`)."""
 CI_METHOD: Final = (
     "rates (success, falls): Clopper-Pearson exact binomial interval; K > 1 seeds: the seeds' "
     "mean rate, Clopper-Pearson on their mean count over the n episodes. Other figures: "
     f"percentile bootstrap of the mean ({metrics.BOOTSTRAP_RESAMPLES} resamples, seed "
     f"{metrics.BOOTSTRAP_SEED}); K > 1 seeds: IQM of per-seed means, two-level bootstrap "
-    "(seeds, then episodes). Paired success: Tango's score interval with a continuity "
+    "(one episode resample shared by the seeds, which ran the same episodes, then the "
+    "seeds). Paired success: Tango's score interval with a continuity "
     "correction; K > 1 seeds: the seeds' mean difference, Tango's on their mean discordant "
     "counts. 95 %"
 )
@@ -125,20 +129,65 @@ def value_figure(
     if len(per_seed) <= 1:
         mean, lo, hi, _ = metrics.bootstrap_ci(seeds[0], resamples, seed, level)
         return {**out, "mean": mean, "ci95": [lo, hi]}
-    rng = np.random.default_rng(seed)
-    k = len(seeds)
-    # boot[i, b, j]: mean of an episode resample of seed i, for slot j of replicate b;
-    # replicate b draws seeds pick[b, :] (with replacement), each with its own resample.
-    boot = np.stack(
-        [v[rng.integers(0, v.size, size=(resamples, k, v.size))].mean(axis=2) for v in seeds]
-    )
-    pick = rng.integers(0, k, size=(resamples, k))
-    drawn = boot[pick, np.arange(resamples)[:, None], np.arange(k)[None, :]]
-    values = np.apply_along_axis(stats.iqm, 1, drawn)
+    raw = [np.asarray(v, dtype=np.float64) for v in per_seed]
+    if len({v.size for v in raw}) == 1:
+        values = _same_episodes_replicates(raw, resamples, seed)
+        out["interval"] = "two-level bootstrap, same episodes"
+    else:
+        values = _independent_replicates(seeds, resamples, seed)
     alpha = (1.0 - level) / 2.0
+    values = values[np.isfinite(values)]
     lo, hi = np.quantile(values, [alpha, 1.0 - alpha])
     centre = stats.iqm([m for m in means if math.isfinite(m)])
     return {**out, "mean": centre, "ci95": [float(min(lo, centre)), float(max(hi, centre))]}
+
+
+def _same_episodes_replicates(
+    per_seed: Sequence[np.ndarray], resamples: int, seed: int
+) -> np.ndarray:
+    """Bootstrap replicates of the IQM across seeds when every seed ran the same episodes
+    (the board: test layouts 0..n-1 for every seed, NaN where a figure is undefined).
+
+    Each replicate draws one episode resample and applies it to every seed, then draws the
+    seeds: the layouts are shared by the seeds, so resampling them separately per seed would
+    count each layout once per seed and make the interval narrower than the episodes allow
+    (three identical seeds would get a sqrt(3) narrower interval than one).
+    """
+    rng = np.random.default_rng(seed)
+    values = np.vstack(per_seed)  # (seeds, episodes)
+    k, n = values.shape
+    idx = rng.integers(0, n, size=(resamples, n))
+    drawn = values[:, idx]  # (seeds, resamples, episodes)
+    finite = np.isfinite(drawn)
+    counts = finite.sum(axis=2)
+    sums = np.where(finite, drawn, 0.0).sum(axis=2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        boot = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)  # (seeds, resamples)
+    pick = rng.integers(0, k, size=(resamples, k))
+    chosen = boot[pick, np.arange(resamples)[:, None]]  # (resamples, k)
+    return np.array([_finite_iqm(row) for row in chosen])
+
+
+def _independent_replicates(
+    per_seed: Sequence[np.ndarray], resamples: int, seed: int
+) -> np.ndarray:
+    """Bootstrap replicates of the IQM across seeds whose episodes differ: seeds drawn with
+    replacement, each with its own episode resample (finite values only)."""
+    rng = np.random.default_rng(seed)
+    k = len(per_seed)
+    # boot[i, b, j]: mean of an episode resample of seed i, for slot j of replicate b;
+    # replicate b draws seeds pick[b, :] (with replacement), each with its own resample.
+    boot = np.stack(
+        [v[rng.integers(0, v.size, size=(resamples, k, v.size))].mean(axis=2) for v in per_seed]
+    )
+    pick = rng.integers(0, k, size=(resamples, k))
+    drawn = boot[pick, np.arange(resamples)[:, None], np.arange(k)[None, :]]
+    return np.apply_along_axis(stats.iqm, 1, drawn)
+
+
+def _finite_iqm(row: np.ndarray) -> float:
+    finite = row[np.isfinite(row)]
+    return stats.iqm(finite) if finite.size else math.nan
 
 
 def entry_suites(runs: Sequence[Results], suites: Sequence[str]) -> dict[str, Any]:

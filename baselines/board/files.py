@@ -32,6 +32,7 @@ from typing import Any, Final
 from baselines.board.entries import BASELINE, FIGURES
 from baselines.board.figures import (
     CI_METHOD,
+    KNOWN_STATISTICS,
     STATISTICS,
     entry_suites,
     load_runs,
@@ -114,7 +115,11 @@ def check_board(board: Any) -> None:
             n = per_suite_n.get(suite)
             _need(_is_int(n) and n >= 1, f"config.suite_episodes.{suite}", "must be an int >= 1")
     version = cfg.get("statistics")
-    _need(version in (None, STATISTICS), "config.statistics", f"{version!r} is not {STATISTICS!r}")
+    _need(
+        version in (None, *KNOWN_STATISTICS),
+        "config.statistics",
+        f"{version!r} is not one of {list(KNOWN_STATISTICS)}",
+    )
     _need(isinstance(cfg["machine"], Mapping), "config.machine", "must be an object")
     for key in ("platform", "cpu_count", "processor", "machine"):
         _need(key in cfg["machine"], "config.machine", f"missing {key}")

@@ -26,7 +26,7 @@ _CAPTIONS = {
         "Cells: mean [95 % bootstrap CI]; entries with several training seeds: IQM across "
         "seeds of the per-seed means [two-level bootstrap CI] (per-seed min–max)."
     ),
-    STATISTICS: (
+    "exact-1": (
         "Cells: figure [95 % interval] (per-seed min–max when there are several training "
         "seeds). Success % and falls %: the rate with its Clopper-Pearson (exact binomial) "
         "interval; several seeds: the seeds' mean rate, Clopper-Pearson on their mean count "
@@ -34,17 +34,27 @@ _CAPTIONS = {
         "several seeds: the IQM of the per-seed means with a two-level bootstrap (seeds, "
         "then episodes)."
     ),
+    STATISTICS: (
+        "Cells: figure [95 % interval] (per-seed min–max when there are several training "
+        "seeds). Success % and falls %: the rate with its Clopper-Pearson (exact binomial) "
+        "interval; several seeds: the seeds' mean rate, Clopper-Pearson on their mean count "
+        "over the episodes. Other columns: the mean with a percentile-bootstrap interval; "
+        "several seeds: the IQM of the per-seed means with a two-level bootstrap (one "
+        "resample of the episodes, shared by the seeds since they ran the same ones, then "
+        "the seeds)."
+    ),
 }
 _PAIRED_CAPTIONS = {
     None: (
         "mean of the per-episode differences (-1, 0, +1) [95 % bootstrap CI]; several "
         "training seeds: IQM across seeds [two-level CI]."
     ),
-    STATISTICS: (
-        "mean of the per-episode differences (-1, 0, +1) [95 % Tango score interval for "
+    **{
+        v: "mean of the per-episode differences (-1, 0, +1) [95 % Tango score interval for "
         "paired proportions, continuity-corrected]; several training seeds: their mean, "
         "Tango's interval on the seeds' mean discordant counts."
-    ),
+        for v in ("exact-1", STATISTICS)
+    },
 }
 
 
