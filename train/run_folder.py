@@ -22,7 +22,8 @@ progress.csv             SB3's csv logger (rollout, train and ``eval/`` rows)
 events.out.tfevents.*    TensorBoard logs of the same (``tensorboard --logdir runs``)
 eval/evaluations.npz     every validation's raw returns, lengths and successes
 learning_curve.csv       timesteps, validation return mean/std, success rate, episode length
-learning_curve.png       the same as a plot
+learning_curve.png       validation success (95 % intervals, the baseline as a line when
+                         t = 0 is the baseline) and return against timesteps
 ======================== ===============================================================
 
 Every file is written atomically (:mod:`baselines.results_io`). ``config.json`` is written
@@ -45,6 +46,7 @@ from typing import Any, Final
 
 import numpy as np
 
+from baselines.curves import Curve, plot_run
 from baselines.model_io import export_policy
 from baselines.policies import RUN_CONFIG, VECNORMALIZE
 from baselines.provenance import machine, source_digest, versions
@@ -162,8 +164,10 @@ def save_checkpoint(
     write_config(folder, {**config, "checkpoint": checkpoint.to_dict()})
 
 
-def write_learning_curve(out: Path) -> list[dict[str, float]]:
-    """``learning_curve.csv`` (one row per evaluation) and ``learning_curve.png``; the rows."""
+def write_learning_curve(out: Path, *, starts_at_baseline: bool = False) -> list[dict[str, float]]:
+    """``learning_curve.csv`` (one row per evaluation) and ``learning_curve.png``
+    (:func:`baselines.curves.plot_run`; ``starts_at_baseline``: the t = 0 evaluation is the
+    scripted baseline, drawn as a line); the rows."""
     path = out / EVAL_DIR / EVALUATIONS
     if not path.exists():
         return []
@@ -186,35 +190,13 @@ def write_learning_curve(out: Path) -> list[dict[str, float]]:
         for r in rows
     ]
     atomic_write_text(out / f"{LEARNING_CURVE}.csv", "\n".join(lines) + "\n")
-    plot_learning_curve(out, rows)
+    if "successes" in data and rows:
+        curve = Curve(
+            label="validation success",
+            timesteps=tuple(int(t) for t in steps),
+            successes=tuple(int(np.sum(s)) for s in successes),
+            episodes=int(successes.shape[1]),
+            starts_at_baseline=starts_at_baseline,
+        )
+        plot_run(out, curve, [(r["mean_return"], r["std_return"]) for r in rows])
     return rows
-
-
-def plot_learning_curve(out: Path, rows: list[dict[str, float]]) -> None:
-    """Validation return (mean +- std) and success rate against timesteps."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return
-    from baselines.results_io import save_figure
-
-    t = np.array([r["timesteps"] for r in rows])
-    mean = np.array([r["mean_return"] for r in rows])
-    std = np.array([r["std_return"] for r in rows])
-    succ = np.array([r["success_rate"] for r in rows])
-    fig, ax = plt.subplots(figsize=(5.5, 3.4))
-    ax.plot(t, mean, marker="o", label="return")
-    ax.fill_between(t, mean - std, mean + std, alpha=0.2)
-    ax.set_xlabel("timesteps")
-    ax.set_ylabel("validation return (mean ± std)")
-    ax2 = ax.twinx()
-    ax2.plot(t, succ, color="tab:green", marker="s", ls="--", label="success")
-    ax2.set_ylim(-0.05, 1.05)
-    ax2.set_ylabel("validation success rate", color="tab:green")
-    ax.set_title(out.name, fontsize=8)
-    fig.tight_layout()
-    save_figure(fig, out / f"{LEARNING_CURVE}.png", dpi=120)
-    plt.close(fig)

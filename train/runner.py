@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from baselines.curves import starts_at_baseline
 from baselines.suites import Suite
 from train.callbacks import Checkpoint, ValidationCallback
 from train.envs import load_suites, make_env
@@ -125,7 +126,10 @@ def learn_and_save(
     finally:
         venv.close()
         eval_env.close()
-    rows = write_learning_curve(out)
+    rows = write_learning_curve(
+        out,
+        starts_at_baseline=starts_at_baseline(str(run.config["env_id"]), args.zero_init_actor),
+    )
     config = finish_config(
         run.config,
         wall_time_s=time.perf_counter() - run.started,
