@@ -126,8 +126,15 @@ def entry_runs(models: Path) -> dict[str, list[Curve]]:
     return {name: [c for _, c in sorted(runs, key=lambda r: r[0])] for name, runs in groups.items()}
 
 
+def _thousands(value: float, _pos: int) -> str:
+    """Tick labels of sample counts: 4096 -> 4.1k."""
+    return f"{value / 1000:.3g}k" if value else "0"
+
+
 def _draw(ax: Any, curves: Sequence[Curve], title: str) -> None:
     """One panel: each curve with its interval band, the baseline line, labelled axes."""
+    from matplotlib.ticker import FuncFormatter, MaxNLocator
+
     baselines = {c.baseline for c in curves if c.baseline is not None}
     for i, curve in enumerate(curves):
         t = np.array(curve.timesteps)
@@ -140,6 +147,8 @@ def _draw(ax: Any, curves: Sequence[Curve], title: str) -> None:
     episodes = sorted({c.episodes for c in curves})
     ax.set_title(f"{title} ({'/'.join(map(str, episodes))} validation episodes)", fontsize=9)
     ax.set_xlabel("training samples (env steps)")
+    ax.xaxis.set_major_locator(MaxNLocator(5, integer=True))
+    ax.xaxis.set_major_formatter(FuncFormatter(_thousands))
     ax.set_ylabel("validation success (95 % CI)")
     ax.set_ylim(-0.02, 1.02)
     ax.legend(fontsize=7, loc="lower left")
