@@ -514,14 +514,15 @@ def table_caption() -> str:
     columns = "; ".join(f"{label}: {meaning}" for _, label, _, _, meaning in TABLE_COLUMNS)
     return (
         "n: episodes; success % [CI]: success rate (impassable: stopped before the strip) "
-        f"with its Wilson 95 % interval; outcomes: {letters}; means over the episodes "
+        "with its exact (Clopper-Pearson) 95 % interval; "
+        f"outcomes: {letters}; means over the episodes "
         f"(95 % CIs in the JSON, - where undefined): {columns}"
     )
 
 
 def table_rows(summary: Mapping[str, Mapping[str, Any]]) -> tuple[list[str], list[list[str]]]:
-    """Header and rows of the stdout table: success with its Wilson 95 % CI, outcome counts,
-    and the means of the other figures (their CIs are in the JSON)."""
+    """Header and rows of the stdout table: success with its exact (Clopper-Pearson) 95 %
+    CI, outcome counts, and the means of the other figures (their CIs are in the JSON)."""
     header = ["suite", "n", "success % [CI]", "outcomes"]
     header += [label for _, label, _, _, _ in TABLE_COLUMNS]
     rows = []
