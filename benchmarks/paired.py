@@ -9,7 +9,9 @@ and the falls, violation endings and stops of each. This is how the README's "pa
 comparisons (``62 -> 70 successes, 17 gained, 9 lost``) are counted: with a tenth to a
 quarter of the episodes flipping from a millimetre (``benchmarks.sensitivity``: 11 % at
 the current foot contact, 26 % with MuJoCo's default), a difference of
-success rates means little without the gained/lost counts behind it.
+success rates means little without the gained/lost counts behind it. The last column is
+the difference b - a in points with Tango's 95 % interval for paired proportions
+(:func:`baselines.stats.paired_difference_interval`), the board's.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from baselines.results_io import load_results
+from baselines.stats import paired_difference_interval
 
 COUNTS = ("episodes", "success_a", "success_b", "gained", "lost")
 OUTCOMES = ("fell", "violation", "stopped")
@@ -53,16 +56,29 @@ def paired(a: Mapping[str, Any], b: Mapping[str, Any]) -> dict[str, dict[str, in
     return out
 
 
+def difference(row: Mapping[str, int]) -> tuple[float, float, float]:
+    """``(b - a, lo, hi)`` in points for a row of :func:`paired`: Tango's interval depends
+    only on the discordant counts (``gained``, ``lost``) and the number of pairs."""
+    n, gained, lost = row["episodes"], row["gained"], row["lost"]
+    b = [True] * gained + [False] * (n - gained)
+    a = [False] * gained + [True] * lost + [False] * (n - gained - lost)
+    diff, lo, hi = paired_difference_interval(b, a)
+    return 100.0 * diff, 100.0 * lo, 100.0 * hi
+
+
 def table(rows: Mapping[str, Mapping[str, int]]) -> str:
     """The figures of :func:`paired` as a plain-text table (a -> b)."""
     head = f"{'suite':12s} {'n':>4s} {'success':>9s} {'+':>3s} {'-':>3s}" + "".join(
         f" {o:>9s}" for o in OUTCOMES
     )
+    head += "  b-a [95 %] (points)"
     lines = [head]
     for suite, r in rows.items():
         line = f"{suite:12s} {r['episodes']:4d} {r['success_a']:4d}>{r['success_b']:<4d}"
         line += f" {r['gained']:3d} {r['lost']:3d}"
         line += "".join(f" {r[f'{o}_a']:4d}>{r[f'{o}_b']:<4d}" for o in OUTCOMES)
+        diff, lo, hi = difference(r)
+        line += f"  {diff:+.0f} [{lo:+.0f}, {hi:+.0f}]"
         lines.append(line)
     return "\n".join(lines)
 

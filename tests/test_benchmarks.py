@@ -163,6 +163,10 @@ def test_paired_counts_gains_losses_and_outcomes_on_shared_episodes(tmp_path, ca
     pb.write_text(json.dumps(b))
     paired.main([str(pa), str(pb)])
     assert "s               4    2>3      2   1" in capsys.readouterr().out
+    diff, lo, hi = paired.difference(s)
+    assert diff == pytest.approx(25.0) and lo < 0.0 < hi  # 2 gained, 1 lost of 4
+    same = dict(s, gained=0, lost=0)
+    assert paired.difference(same)[0] == 0.0 and paired.difference(same)[1] < 0.0
 
 
 def test_action_stats_are_magnitudes_over_steps_and_components() -> None:
