@@ -178,6 +178,13 @@ def build_parser() -> argparse.ArgumentParser:
         "episodes and code; each with its episodes file beside it) into one in --out-dir",
     )
     p.add_argument(
+        "--bridge",
+        metavar="ENTRY",
+        default=None,
+        help="with --merge: admit a board made by other code if it holds ENTRY with every "
+        "episode identical to ENTRY's in the first board (that copy is dropped)",
+    )
+    p.add_argument(
         "--skip-training",
         action="store_true",
         help="train nothing: use the existing finished runs in --runs-dir",
@@ -333,6 +340,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     cli.check_run_args(parser, args)
     if args.merge is not None and args.render is not None:
         parser.error("--merge and --render: give one of them")
+    if args.bridge is not None and args.merge is None:
+        parser.error(f"--bridge {args.bridge!r} needs --merge")
     if args.render is not None:
         try:
             return render(Path(args.render), Path(args.out_dir))
@@ -344,6 +353,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 [Path(p) for p in args.merge],
                 Path(args.out_dir),
                 sys.argv[1:] if argv is None else argv,
+                args.bridge,
             )
         except (BoardError, WriteConflict) as err:
             parser.error(f"--merge: {err}")

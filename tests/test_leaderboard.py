@@ -417,6 +417,78 @@ def test_merge_refuses_pieces_that_measured_different_things(
     assert "--merge and --render: give one of them" in capsys.readouterr().err
 
 
+def test_a_bridge_admits_a_piece_of_other_code_only_with_identical_episodes(
+    tiny_board: tuple[Path, Path, str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--bridge ENTRY: a piece made by other code joins when its ENTRY ran every episode
+    identically (the wall time aside); its copy of ENTRY is dropped. A merged board can be
+    merged again, its pieces carried over."""
+    _, out, _ = tiny_board
+    board = json.loads((out / "leaderboard.json").read_text())
+    runs = files.load_episodes_beside(board, out / "leaderboard.json")
+    assert runs is not None
+    first = _piece(board, runs, ["scripted", "blind"], tmp_path / "first")
+    second = _piece(board, runs, ["random"], tmp_path / "second")
+    step = tmp_path / "step"
+    assert lb.main(["--merge", str(first), str(second), "--out-dir", str(step)]) == 0
+
+    def new_code(changed: dict) -> dict:
+        changed = json.loads(json.dumps(changed))
+        for run in changed:
+            run["config"]["code_digest"] = "f" * 64
+            for e in run["episodes"]:
+                e["wall_time"] = 123.0  # machine time: not compared
+        return changed
+
+    later = {
+        **runs,
+        "scripted": new_code(runs["scripted"]),
+        "ppo_foothold": new_code(runs["ppo_foothold"]),
+    }
+    piece = _piece(board, later, ["scripted", "ppo_foothold"], tmp_path / "later")
+
+    def refused(argv: list[str], match: str) -> None:
+        with pytest.raises(SystemExit) as exit_:
+            lb.main([*argv, "--out-dir", str(tmp_path / "refused")])
+        assert exit_.value.code == 2
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert match in err, (match, err)
+        assert not (tmp_path / "refused").exists()
+
+    merged_json = str(step / "leaderboard.json")
+    refused(["--merge", merged_json, str(piece)], "--bridge ENTRY admits it")
+    refused(["--merge", merged_json, str(piece), "--bridge", "random2"], "not an entry of")
+    refused(["--bridge", "scripted"], "--bridge 'scripted' needs --merge")
+    drifted = json.loads(json.dumps(later))
+    drifted["scripted"][0]["episodes"][1]["distance"] += 1e-12
+    bad = _piece(board, drifted, ["scripted", "ppo_foothold"], tmp_path / "drifted")
+    refused(["--merge", merged_json, str(bad), "--bridge", "scripted"], "differs in 'distance'")
+
+    done = tmp_path / "bridged"
+    argv = ["--merge", merged_json, str(piece), "--bridge", "scripted", "--out-dir", str(done)]
+    assert lb.main(argv) == 0
+    got = json.loads((done / "leaderboard.json").read_text())
+    assert list(got["entries"]) == ["scripted", "blind", "random", "ppo_foothold"]
+    assert (
+        got["entries"]["scripted"]
+        == json.loads(step.joinpath("leaderboard.json").read_text())["entries"]["scripted"]
+    )  # the first board's copy
+    pieces = got["config"]["pieces"]
+    assert [p["entries"] for p in pieces] == [
+        ["scripted", "blind"],
+        ["random"],
+        ["scripted", "ppo_foothold"],
+    ]
+    n = sum(len(r["episodes"]) for r in runs["scripted"])
+    assert pieces[2]["bridge"] == {"entry": "scripted", "identical_episodes": n}
+    assert pieces[2]["code"] == f"code_digest {'f' * 64}" and "bridge" not in pieces[0]
+    md = (done / "LEADERBOARD.md").read_text()
+    assert "merged from 3 boards" in md and f"its `scripted` ran {n} episodes identical" in md
+    again = tmp_path / "again"
+    assert lb.main(["--render", str(done / "leaderboard.json"), "--out-dir", str(again)]) == 0
+    assert (again / "LEADERBOARD.md").read_text() == md
+
+
 def test_render_keeps_the_stored_figures_when_results_are_missing(
     tiny_board: tuple[Path, Path, str], tmp_path: Path
 ) -> None:

@@ -259,11 +259,19 @@ def _pieces_lines(pieces: Sequence[Mapping[str, Any]] | None) -> list[str]:
     lines = ["", f"merged from {len(pieces)} boards, each made by:", ""]
     for piece in pieces:
         m = piece["machine"]
-        lines += [
+        line = (
             f"- {', '.join(f'`{n}`' for n in piece['entries'])}: `{piece['command']}` "
             f"({piece['created']}; {m['platform']}, {m['cpu_count']} CPU(s); "
             f"{piece['wall_time_s']:.0f} s)"
-        ]
+        )
+        bridge = piece.get("bridge")
+        if bridge:
+            line += (
+                f"; other code ({_source_text(piece.get('source'))}), admitted because its "
+                f"`{bridge['entry']}` ran {bridge['identical_episodes']} episodes identical to "
+                "the first board's (its copy is not shown)"
+            )
+        lines.append(line)
     return lines
 
 
