@@ -878,3 +878,21 @@ def test_a_pickle_only_model_needs_trust_pickle(
     assert lb.main([*argv, "--trust-pickle"]) == 0
     board = json.loads((tmp_path / "out" / "leaderboard.json").read_text())
     assert board["entries"]["mine"]["suites"]["flat"]["success"]["n_episodes"] == 1
+
+
+def test_the_committed_board_renders_to_itself(tmp_path: Path) -> None:
+    """The published board (LEADERBOARD.md, leaderboard.json, its episodes) is what its own
+    episodes give: --render rewrites it byte for byte, so no figure on it was edited by
+    hand or left stale by a later merge; a bridged piece's evidence covers its entry's
+    every episode."""
+    assert lb.main(["--render", str(ROOT / "leaderboard.json"), "--out-dir", str(tmp_path)]) == 0
+    for name in ("LEADERBOARD.md", "leaderboard.json", files.EPISODES_FILE):
+        assert (tmp_path / name).read_bytes() == (ROOT / name).read_bytes(), name
+    board = json.loads((ROOT / "leaderboard.json").read_text("utf-8"))
+    episodes = files.load_episodes_beside(board, ROOT / "leaderboard.json")
+    assert episodes is not None
+    for piece in board["config"].get("pieces", []):
+        if piece.get("bridge"):
+            entry = piece["bridge"]["entry"]
+            n = sum(len(run["episodes"]) for run in episodes[entry])
+            assert piece["bridge"]["identical_episodes"] == n
