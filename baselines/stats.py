@@ -217,6 +217,23 @@ def paired_difference_interval(
     return _tango(float(np.sum(x & ~y)), float(np.sum(~x & y)), int(x.size), level)
 
 
+def discordant_interval(
+    gained: int, lost: int, n: int, level: float = CI_LEVEL
+) -> tuple[float, float, float]:
+    """:func:`paired_difference_interval` from its counts: ``gained`` pairs where a succeeds
+    and b fails, ``lost`` the reverse, ``n`` pairs in all (the interval depends on nothing
+    else). For tables that keep counts, not outcome arrays (``benchmarks.paired``)."""
+    level = _check_level(level)
+    gained, lost, n = (
+        _check_count(k, v) for k, v in (("gained", gained), ("lost", lost), ("n", n))
+    )
+    if gained + lost > n:
+        raise ValueError(f"gained={gained} + lost={lost} must be at most n={n}")
+    if n == 0:
+        return math.nan, math.nan, math.nan
+    return _tango(float(gained), float(lost), n, level)
+
+
 def pooled_paired_interval(
     pairs: Sequence[tuple[Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]],
     level: float = CI_LEVEL,

@@ -11,7 +11,7 @@ quarter of the episodes flipping from a millimetre (``benchmarks.sensitivity``: 
 the current foot contact, 26 % with MuJoCo's default), a difference of
 success rates means little without the gained/lost counts behind it. The last column is
 the difference b - a in points with Tango's 95 % interval for paired proportions
-(:func:`baselines.stats.paired_difference_interval`), the board's.
+(:func:`baselines.stats.discordant_interval`), the board's.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from baselines.results_io import load_results
-from baselines.stats import paired_difference_interval
+from baselines.stats import discordant_interval
 
 COUNTS = ("episodes", "success_a", "success_b", "gained", "lost")
 OUTCOMES = ("fell", "violation", "stopped")
@@ -59,10 +59,7 @@ def paired(a: Mapping[str, Any], b: Mapping[str, Any]) -> dict[str, dict[str, in
 def difference(row: Mapping[str, int]) -> tuple[float, float, float]:
     """``(b - a, lo, hi)`` in points for a row of :func:`paired`: Tango's interval depends
     only on the discordant counts (``gained``, ``lost``) and the number of pairs."""
-    n, gained, lost = row["episodes"], row["gained"], row["lost"]
-    b = [True] * gained + [False] * (n - gained)
-    a = [False] * gained + [True] * lost + [False] * (n - gained - lost)
-    diff, lo, hi = paired_difference_interval(b, a)
+    diff, lo, hi = discordant_interval(row["gained"], row["lost"], row["episodes"])
     return 100.0 * diff, 100.0 * lo, 100.0 * hi
 
 

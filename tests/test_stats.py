@@ -408,3 +408,20 @@ def test_bad_input_is_a_one_line_error(
     with pytest.raises(error, match=match) as info:
         call()
     assert "\n" not in str(info.value)
+
+
+def test_discordant_interval_is_the_paired_interval_of_the_same_counts() -> None:
+    """The counts form (benchmarks.paired) gives exactly the outcome-array form's interval,
+    and refuses counts that cannot come from n pairs."""
+    rng = np.random.default_rng(3)
+    for n in (1, 20, 100):
+        a, b = rng.random(n) < 0.5, rng.random(n) < 0.6
+        gained, lost = int(np.sum(a & ~b)), int(np.sum(~a & b))
+        assert stats.discordant_interval(gained, lost, n) == stats.paired_difference_interval(a, b)
+    assert all(math.isnan(v) for v in stats.discordant_interval(0, 0, 0))
+    with pytest.raises(ValueError, match=r"gained=3 \+ lost=2 must be at most n=4"):
+        stats.discordant_interval(3, 2, 4)
+    with pytest.raises(ValueError, match="lost=-1"):
+        stats.discordant_interval(1, -1, 4)
+    with pytest.raises(TypeError, match=r"gained=1\.5"):
+        stats.discordant_interval(1.5, 0, 4)
