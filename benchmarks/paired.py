@@ -1,6 +1,6 @@
 """Two results files on the same episodes, compared episode by episode.
 
-    python -m benchmarks.paired before.json after.json
+    python -m benchmarks.paired before.json after.json [after_seed1.json ...]
 
 Reads two files of ``baselines.evaluate`` (e.g. the scripted baseline at two commits, or
 with two controller configs) and pairs their episodes by (suite, split, layout index). Per
@@ -12,6 +12,12 @@ the current foot contact, 26 % with MuJoCo's default), a difference of
 success rates means little without the gained/lost counts behind it. The last column is
 the difference b - a in points with Tango's 95 % interval for paired proportions
 (:func:`baselines.stats.discordant_interval`), the board's.
+
+Given several "after" files (one per training seed of an entry), it prints each seed's table
+and then, per suite, each seed's difference, their IQM (:func:`baselines.stats.iqm`, the
+board's figure over seeds) and the pooled interval of the board
+(:func:`baselines.stats.pooled_paired_interval`), on the episodes every file holds: the
+figures of issue 25's goal (3 seeds, IQM, lower end above 0).
 """
 
 from __future__ import annotations
@@ -20,8 +26,10 @@ import argparse
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from baselines.results_io import load_results
-from baselines.stats import discordant_interval
+from baselines.stats import discordant_interval, iqm, pooled_paired_interval
 
 COUNTS = ("episodes", "success_a", "success_b", "gained", "lost")
 OUTCOMES = ("fell", "violation", "stopped")
@@ -80,14 +88,68 @@ def table(rows: Mapping[str, Mapping[str, int]]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> dict[str, dict[str, int]]:
+def over_seeds(a: Mapping[str, Any], seeds: list[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per suite (and ``"total"``), over the episodes that ``a`` and every seed's results
+    hold: ``episodes``, ``differences`` (each seed's b - a, points), their ``iqm`` and the
+    ``pooled`` ``(mean, lo, hi)`` (points) of :func:`baselines.stats.pooled_paired_interval`."""
+    if not seeds:
+        raise ValueError("seeds must hold at least one results file")
+    maps = [_by_episode(r) for r in (a, *seeds)]
+    keys = sorted(set.intersection(*(set(m) for m in maps)))
+    if not keys:
+        raise ValueError("the results files share no episode (suite, split, index)")
+    groups: dict[str, list[tuple[str, str, int]]] = {}
+    for key in keys:
+        groups.setdefault(key[0], []).append(key)
+    groups["total"] = keys
+    out: dict[str, dict[str, Any]] = {}
+    for suite, ks in groups.items():
+        base = np.array([bool(maps[0][k]["success"]) for k in ks])
+        pairs = [(np.array([bool(m[k]["success"]) for k in ks]), base) for m in maps[1:]]
+        diffs = [100.0 * float(np.mean(x.astype(float) - base)) for x, _ in pairs]
+        mean, lo, hi = pooled_paired_interval(pairs)
+        out[suite] = {
+            "episodes": len(ks),
+            "differences": diffs,
+            "iqm": iqm(diffs),
+            "pooled": (100.0 * mean, 100.0 * lo, 100.0 * hi),
+        }
+    return out
+
+
+def seeds_table(rows: Mapping[str, Mapping[str, Any]]) -> str:
+    """The figures of :func:`over_seeds` as a plain-text table."""
+    lines = [f"{'suite':12s} {'n':>4s}  per seed (points)     IQM   pooled b-a [95 %]"]
+    for suite, r in rows.items():
+        each = " ".join(f"{d:+4.0f}" for d in r["differences"])
+        mean, lo, hi = r["pooled"]
+        lines.append(
+            f"{suite:12s} {r['episodes']:4d}  {each:20s} {r['iqm']:+5.1f}"
+            f"   {mean:+.0f} [{lo:+.0f}, {hi:+.0f}]"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("a", help="results JSON of baselines.evaluate (before)")
-    parser.add_argument("b", help="results JSON of baselines.evaluate (after)")
+    parser.add_argument(
+        "b", nargs="+", help="results JSON of baselines.evaluate (after; one per training seed)"
+    )
     args = parser.parse_args(argv)
-    rows = paired(load_results(args.a), load_results(args.b))
-    print(table(rows))
-    return rows
+    a = load_results(args.a)
+    bs = [load_results(path) for path in args.b]
+    if len(bs) == 1:
+        rows = paired(a, bs[0])
+        print(table(rows))
+        return rows
+    for path, b in zip(args.b, bs, strict=True):
+        print(f"== {path}")
+        print(table(paired(a, b)))
+    summary = over_seeds(a, bs)
+    print(f"== {len(bs)} seeds")
+    print(seeds_table(summary))
+    return summary
 
 
 if __name__ == "__main__":

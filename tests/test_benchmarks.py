@@ -169,6 +169,49 @@ def test_paired_counts_gains_losses_and_outcomes_on_shared_episodes(tmp_path, ca
     assert paired.difference(same)[0] == 0.0 and paired.difference(same)[1] < 0.0
 
 
+def test_paired_over_seeds_gives_each_seed_their_iqm_and_the_boards_pooled_interval(
+    tmp_path, capsys
+) -> None:
+    import json
+
+    from baselines import stats
+    from benchmarks import paired
+
+    def res(successes: list[bool], first: int = 0) -> dict:
+        eps = [
+            {
+                "suite": "s",
+                "split": "test",
+                "index": first + k,
+                "outcome": "goal" if ok else "fell",
+                "success": ok,
+            }
+            for k, ok in enumerate(successes)
+        ]
+        return {"episodes": eps, "summary": {}, "config": {}}
+
+    base = [False] * 10 + [True] * 10
+    seeds = [[True] * 4 + base[4:], [True] * 6 + base[6:], [True] * 8 + base[8:] + [True]]
+    rows = paired.over_seeds(res(base), [res(x) for x in seeds])
+    s = rows["s"]
+    assert s["episodes"] == 20  # the third seed's 21st episode is not in the others
+    assert s["differences"] == pytest.approx([20.0, 30.0, 40.0])
+    assert s["iqm"] == pytest.approx(stats.iqm([20.0, 30.0, 40.0]))
+    pairs = [(np.array(x[:20]), np.array(base)) for x in seeds]
+    assert s["pooled"] == pytest.approx(tuple(100 * v for v in stats.pooled_paired_interval(pairs)))
+    with pytest.raises(ValueError, match="share no episode"):
+        paired.over_seeds(res(base), [res(base, first=100)])
+    with pytest.raises(ValueError, match="at least one"):
+        paired.over_seeds(res(base), [])
+    files = []
+    for k, x in enumerate([base, *seeds]):
+        files.append(tmp_path / f"r{k}.json")
+        files[-1].write_text(json.dumps(res(x)))
+    paired.main([str(f) for f in files])
+    out = capsys.readouterr().out
+    assert "== 3 seeds" in out and "+20  +30  +40" in out
+
+
 def test_action_stats_are_magnitudes_over_steps_and_components() -> None:
     from benchmarks.actions import action_stats
 
