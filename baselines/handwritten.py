@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from baselines.policies import AMPLITUDE_ID, FOOTHOLD_ID
 from frog_env.amplitude import AmplitudeConfig
-from frog_env.checks import non_negative
+from frog_env.checks import non_negative, real
 from frog_env.envs.residual_v0 import AMPLITUDE_RESIDUAL_SCALE, STEP_RESIDUAL_SCALE
 from frog_env.feedback import FEEDBACK_PARTS, FEEDBACK_SIZE
 
@@ -92,3 +92,29 @@ class AmplitudeFeedback(_BiasFeedback):
         action = np.zeros((4, 2))
         action[:, 0] = np.clip(theta / AMPLITUDE_RESIDUAL_SCALE, -1.0, 1.0)
         return action.reshape(-1).astype(np.float32)
+
+
+class ConstantStep:
+    """The same step residual (m) for every leg in every period, whatever the observation:
+    the simplest probe of whether the step-residual space has room on a suite
+    (``benchmarks.constant_step``). ``step = 0`` is the paper's controller."""
+
+    env_id = FOOTHOLD_ID
+    spec = "baselines.handwritten:ConstantStep"
+
+    def __init__(self, step: float = 0.0, name: str | None = None) -> None:
+        self.step = real("step", step)
+        if abs(self.step) > STEP_RESIDUAL_SCALE:
+            raise ValueError(
+                f"step must be within +-{STEP_RESIDUAL_SCALE} m (one action unit), got {step!r}"
+            )
+        self.name = name or f"constant_step_{100 * self.step:+g}cm"
+        self.env_kwargs: dict[str, Any] = {}
+        self._action = np.full(4, self.step / STEP_RESIDUAL_SCALE, dtype=np.float32)
+
+    def reset(self, seed: int | None) -> None:
+        del seed
+
+    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        del obs
+        return self._action.copy()

@@ -1,0 +1,76 @@
+"""Does a constant step residual help on a suite? The simplest reachability probe.
+
+    python -m benchmarks.constant_step --suite slippery weak pushed miscalibrated \\
+        --split train --episodes 30 --steps -0.03 -0.015 0.015 0.03 --workers 2
+
+Evaluates the scripted baseline and :class:`baselines.handwritten.ConstantStep` at each
+``--steps`` value (m, every leg, every period) on the same episodes, and prints per suite
+each constant's paired difference from the baseline (points, Tango's 95 % interval,
+:func:`benchmarks.paired.difference`). Choose on train or validation layouts; the default
+split is ``train``. ``--out DIR`` keeps each results file (``scripted.json``,
+``step_<cm>.json``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from baselines.evaluate import evaluate
+from baselines.handwritten import ConstantStep
+from baselines.results_io import atomic_write_json
+from benchmarks.paired import difference, paired
+
+
+def probe(
+    suites: list[str], steps: list[float], episodes: int, seed: int, split: str, workers: int
+) -> tuple[dict[str, Any], dict[float, dict[str, Any]]]:
+    """(scripted results, {step: results}) on the same episodes."""
+    run = {"episodes": episodes, "seed": seed, "split": split, "workers": workers}
+    base = evaluate("scripted", suites, progress=False, **run)
+    return base, {s: evaluate(ConstantStep(s), suites, progress=False, **run) for s in steps}
+
+
+def table(base: dict[str, Any], probes: dict[float, dict[str, Any]]) -> str:
+    """Rows: constants; columns: suites (and the total); cells: b - a [95 %] (points)."""
+    rows = {s: paired(base, r) for s, r in probes.items()}
+    suites = list(next(iter(rows.values()))) if rows else []
+    lines = ["step (cm) " + "".join(f"{name:>20s}" for name in suites)]
+    for s, per_suite in rows.items():
+        cells = []
+        for name in suites:
+            diff, lo, hi = difference(per_suite[name])
+            cells.append(f"{f'{diff:+.0f} [{lo:+.0f}, {hi:+.0f}]':>20s}")
+        lines.append(f"{100 * s:+9.1f} " + "".join(cells))
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> str:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--suite", nargs="+", required=True, metavar="NAME")
+    parser.add_argument("--steps", nargs="+", type=float, required=True, metavar="M")
+    parser.add_argument("--episodes", type=int, default=30)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--split", choices=("train", "validation", "test"), default="train")
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--out", type=Path, help="folder for the results files")
+    args = parser.parse_args(argv)
+    try:
+        for s in args.steps:
+            ConstantStep(s)
+    except ValueError as err:
+        parser.error(f"--steps: {err}")
+    base, probes = probe(args.suite, args.steps, args.episodes, args.seed, args.split, args.workers)
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(args.out / "scripted.json", base)
+        for s, r in probes.items():
+            atomic_write_json(args.out / f"step_{100 * s:+g}cm.json", r)
+    text = table(base, probes)
+    print(text)
+    return text
+
+
+if __name__ == "__main__":
+    main()
