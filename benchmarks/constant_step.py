@@ -17,17 +17,19 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from baselines import cli
 from baselines.evaluate import evaluate
 from baselines.handwritten import ConstantStep
 from baselines.results_io import atomic_write_json
+from baselines.suites import get_suite
 from benchmarks.paired import difference, paired
 
 
 def probe(
-    suites: list[str], steps: list[float], episodes: int, seed: int, split: str, workers: int
+    suites: list[str], steps: list[float], **run: Any
 ) -> tuple[dict[str, Any], dict[float, dict[str, Any]]]:
-    """(scripted results, {step: results}) on the same episodes."""
-    run = {"episodes": episodes, "seed": seed, "split": split, "workers": workers}
+    """(scripted results, {step: results}) on the same episodes; ``run``: the keyword
+    arguments of :func:`baselines.evaluate.evaluate` (episodes, seed, split, workers, ...)."""
     base = evaluate("scripted", suites, progress=False, **run)
     return base, {s: evaluate(ConstantStep(s), suites, progress=False, **run) for s in steps}
 
@@ -50,23 +52,27 @@ def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--suite", nargs="+", required=True, metavar="NAME")
     parser.add_argument("--steps", nargs="+", type=float, required=True, metavar="M")
-    parser.add_argument("--episodes", type=int, default=30)
-    parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--split", choices=("train", "validation", "test"), default="train")
-    parser.add_argument("--workers", type=int, default=1)
-    parser.add_argument("--out", type=Path, help="folder for the results files")
+    cli.add_episode_flags(parser, episodes=30)
+    cli.add_worker_flags(parser)
+    parser.add_argument("--out", type=cli.writable_dir, help="folder for the results files")
     args = parser.parse_args(argv)
+    cli.check_run_args(parser, args)
     try:
+        for name in args.suite:
+            get_suite(name)
         for s in args.steps:
             ConstantStep(s)
     except ValueError as err:
-        parser.error(f"--steps: {err}")
-    base, probes = probe(args.suite, args.steps, args.episodes, args.seed, args.split, args.workers)
+        parser.error(str(err))
+    run = {k: getattr(args, k) for k in ("episodes", "seed", "split", "workers", "backend")}
+    base, probes = probe(args.suite, args.steps, ray_address=args.ray_address, **run)
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(args.out / "scripted.json", base)
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(out / "scripted.json", base)
         for s, r in probes.items():
-            atomic_write_json(args.out / f"step_{100 * s:+g}cm.json", r)
+            atomic_write_json(out / f"step_{100 * s:+g}cm.json", r)
     text = table(base, probes)
     print(text)
     return text

@@ -20,41 +20,15 @@ episodes) is not evidence of a better policy.
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from baselines.evaluate import evaluate
-from baselines.policies import FOOTHOLD_ID, ScriptedPolicy
+from baselines.handwritten import ConstantStep
+from baselines.policies import ScriptedPolicy
 from baselines.results_io import atomic_write_json
 from baselines.suites import get_suite
-from frog_env.envs.residual_v0 import STEP_RESIDUAL_SCALE
-
-
-@dataclass
-class ConstantResidualPolicy:
-    """The scripted baseline plus a constant step residual ``residual`` (m) on every leg."""
-
-    residual: float
-    name: str = "constant residual"
-    env_id: str = FOOTHOLD_ID
-    env_kwargs: dict[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        if not np.isfinite(self.residual) or abs(self.residual) > STEP_RESIDUAL_SCALE:
-            raise ValueError(
-                f"residual={self.residual!r} m must be finite and within "
-                f"+-{STEP_RESIDUAL_SCALE} m (the env's step_residual_scale)"
-            )
-
-    def reset(self, seed: int | None) -> None:
-        del seed
-
-    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
-        del obs
-        return np.full(4, self.residual / STEP_RESIDUAL_SCALE, dtype=np.float32)
 
 
 def compare(
@@ -93,7 +67,7 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     try:
         for s in args.suite:
             get_suite(s)
-        other = ConstantResidualPolicy(args.residual, name=f"residual {args.residual:+g} m")
+        other = ConstantStep(args.residual, name=f"residual {args.residual:+g} m")
     except ValueError as err:
         parser.error(str(err))
     kw = {"seed": args.seed, "split": args.split, "workers": args.workers, "progress": False}

@@ -5,15 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmarks.sensitivity import ConstantResidualPolicy, compare
-
-
-def test_constant_residual_policy_acts_in_metres_and_rejects_bad_values() -> None:
-    policy = ConstantResidualPolicy(0.001)
-    assert np.allclose(policy.act(np.zeros(3, np.float32)), 0.01)  # 1 mm / 0.10 m
-    for bad in (float("nan"), 0.2, -0.11):
-        with pytest.raises(ValueError, match=f"residual={bad!r} m"):
-            ConstantResidualPolicy(bad)
+from baselines.handwritten import ConstantStep
+from benchmarks.sensitivity import compare
 
 
 def test_compare_counts_changed_outcomes_per_suite() -> None:
@@ -45,7 +38,7 @@ def test_main_reports_both_policies_on_the_same_episodes(monkeypatch, tmp_path, 
 
     def fake_evaluate(policy, suites, episodes, **kw):
         calls.append((policy, tuple(suites), episodes, kw))
-        ok = isinstance(policy, ConstantResidualPolicy)
+        ok = isinstance(policy, ConstantStep)
         eps = [{"suite": "flat", "layout": "flat-0", "outcome": "goal" if ok else "fell"}]
         return {"episodes": [{**e, "success": e["outcome"] == "goal"} for e in eps]}
 
@@ -53,7 +46,7 @@ def test_main_reports_both_policies_on_the_same_episodes(monkeypatch, tmp_path, 
     out = tmp_path / "s.json"
     sensitivity.main(["--suite", "flat", "--episodes", "1", "--json", str(out)])
     assert [c[2] for c in calls] == [1, 1] and calls[0][3] == calls[1][3]
-    assert calls[1][0].residual == 0.001
+    assert calls[1][0].step == 0.001
     assert json.loads(out.read_text())["suites"]["flat"]["success_changed"] == 1.0
     assert "1 of 1" in capsys.readouterr().out
 

@@ -34,7 +34,13 @@ def test_constant_step_refuses_what_is_not_a_step_within_one_action_unit(bad) ->
 def test_constant_step_cli_names_a_bad_step(capsys) -> None:
     with pytest.raises(SystemExit):
         constant_step.main(["--suite", "dense", "--steps", "0.5"])
-    assert "--steps: step must be within" in capsys.readouterr().err
+    assert "step must be within" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        constant_step.main(["--suite", "nosuch", "--steps", "0.01"])
+    assert "nosuch" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        constant_step.main(["--suite", "dense", "--steps", "0.01", "--episodes", "0"])
+    assert "--episodes" in capsys.readouterr().err
 
 
 def test_constant_step_table_pairs_each_constant_with_the_baseline() -> None:
