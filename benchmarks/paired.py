@@ -15,8 +15,8 @@ the difference b - a in points with Tango's 95 % interval for paired proportions
 
 Given several "after" files (one per training seed of an entry), it prints each seed's table
 and then, per suite, each seed's difference, their IQM (:func:`baselines.stats.iqm`, the
-board's figure over seeds) and the pooled interval of the board
-(:func:`baselines.stats.pooled_paired_interval`), on the episodes every file holds: the
+board's figure over seeds) and the board's pooled interval
+(:func:`baselines.board.figures.paired_figure`), on the episodes every file holds: the
 figures of issue 25's goal (3 seeds, IQM, lower end above 0).
 """
 
@@ -28,8 +28,9 @@ from typing import Any
 
 import numpy as np
 
+from baselines.board.figures import paired_figure
 from baselines.results_io import load_results
-from baselines.stats import discordant_interval, iqm, pooled_paired_interval
+from baselines.stats import discordant_interval, iqm
 
 COUNTS = ("episodes", "success_a", "success_b", "gained", "lost")
 OUTCOMES = ("fell", "violation", "stopped")
@@ -91,7 +92,8 @@ def table(rows: Mapping[str, Mapping[str, int]]) -> str:
 def over_seeds(a: Mapping[str, Any], seeds: list[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
     """Per suite (and ``"total"``), over the episodes that ``a`` and every seed's results
     hold: ``episodes``, ``differences`` (each seed's b - a, points), their ``iqm`` and the
-    ``pooled`` ``(mean, lo, hi)`` (points) of :func:`baselines.stats.pooled_paired_interval`."""
+    ``pooled`` ``(mean, lo, hi)`` (points) of the board's
+    :func:`baselines.board.figures.paired_figure` (Tango's interval, pooled over seeds)."""
     if not seeds:
         raise ValueError("seeds must hold at least one results file")
     maps = [_by_episode(r) for r in (a, *seeds)]
@@ -106,8 +108,9 @@ def over_seeds(a: Mapping[str, Any], seeds: list[Mapping[str, Any]]) -> dict[str
     for suite, ks in groups.items():
         base = np.array([bool(maps[0][k]["success"]) for k in ks])
         pairs = [(np.array([bool(m[k]["success"]) for k in ks]), base) for m in maps[1:]]
-        diffs = [100.0 * float(np.mean(x.astype(float) - base)) for x, _ in pairs]
-        mean, lo, hi = pooled_paired_interval(pairs)
+        fig = paired_figure(pairs)  # the board's computation
+        diffs = [100.0 * d for d in fig["per_seed"]]
+        mean, (lo, hi) = fig["mean"], fig["ci95"]
         out[suite] = {
             "episodes": len(ks),
             "differences": diffs,

@@ -243,12 +243,15 @@ def paired_with_baseline(
                 )
                 for run in per_run
             ]
-            per_suite[suite] = _paired_record(pairs)
+            per_suite[suite] = paired_figure(pairs)
         out[name] = per_suite
     return out
 
 
-def _paired_record(pairs: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, Any]:
+def paired_figure(pairs: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, Any]:
+    """A paired difference's record from each seed's (entry, baseline) 0/1 arrays on the
+    same episodes: ``per_seed`` means of entry - baseline, ``mean`` and ``ci95`` (Tango's
+    interval; pooled over seeds for several), ``pairs`` and ``flips``."""
     diffs = [a.astype(np.float64) - b.astype(np.float64) for a, b in pairs]
     means = [float(d.mean()) if d.size else math.nan for d in diffs]
     out = _base_record(means, sum(d.size for d in diffs), sum(d.size > 0 for d in diffs))
