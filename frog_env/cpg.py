@@ -38,7 +38,7 @@ frequency, ``K T`` about 0.4, when slowing the gait).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 
@@ -148,9 +148,9 @@ def frequency(y: ArrayLike, cfg: CPGConfig) -> FloatArray:
 
 
 def radius(state: ArrayLike) -> FloatArray:
-    """r_i = sqrt(x_i^2 + y_i^2) of eq 3, shape (4,)."""
+    """r_i = sqrt(x_i^2 + y_i^2) of eq 3, shape (4,) (or (..., 4) for a batch of states)."""
     s = np.asarray(state, dtype=np.float64)
-    return np.hypot(s[:, 0], s[:, 1])
+    return np.hypot(s[..., 0], s[..., 1])
 
 
 def derivative(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig) -> FloatArray:
@@ -160,7 +160,7 @@ def derivative(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig) -> FloatArray
     ``K (R(theta_ij) (x_j, y_j))`` over ``j != i`` with ``K = cfg.coupling``.
     """
     s = np.asarray(state, dtype=np.float64)
-    return _derivative(s, _Coupling.of(theta, cfg, len(s)), cfg)
+    return _derivative(s[None], _Coupling.of(theta, cfg, len(s)), cfg)[0]
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,17 +185,23 @@ _SWAP_SIGN = np.array([-1.0, 1.0])
 
 
 def _derivative(s: FloatArray, c: _Coupling, cfg: CPGConfig) -> FloatArray:
-    """:func:`derivative` of a float64 (n, 2) state with precomputed coupling terms.
+    """:func:`derivative` of a float64 batch of states, shape (k, n, 2): k CPGs that share
+    ``cfg`` and the coupling terms, in one set of numpy calls.
 
     Both equations at once; every element is computed with the same floating-point
-    operations as writing eqs 1 and 2 out separately (negation is exact)."""
-    x, y = s[:, 0], s[:, 1]
+    operations as writing eqs 1 and 2 out separately for one CPG (negation is exact), so a
+    CPG's result does not depend on the batch it is in."""
+    x, y = s[..., 0], s[..., 1]
     growth = cfg.alpha * (cfg.mu - (x * x + y * y))  # eqs 1-3: alpha (mu - r^2)
     omega = frequency(y, cfg)  # eq 4
     # sum_j K_ij R(theta_ij) (x_j, y_j): rows cos x_j - sin y_j and sin x_j + cos y_j
-    couple = (c.gain * (c.rot_x * x + c.rot_y * y)).sum(axis=2)
+    couple = (c.gain * (c.rot_x * x[:, None, None, :] + c.rot_y * y[:, None, None, :])).sum(axis=3)
     # eq 1: alpha (mu - r^2) x - omega y + coupling; eq 2: ... y + omega x + coupling
-    return growth[:, None] * s + omega[:, None] * s[:, ::-1] * _SWAP_SIGN + couple.T
+    return (
+        growth[..., None] * s
+        + omega[..., None] * s[..., ::-1] * _SWAP_SIGN
+        + couple.transpose(0, 2, 1)
+    )
 
 
 def rk4_step(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig, dt: float) -> FloatArray:
@@ -205,10 +211,11 @@ def rk4_step(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig, dt: float) -> F
     rate ``2 alpha mu`` and the eq 4 switch, about ``b |omega_swing - omega_stance| / 4``).
     """
     s = np.asarray(state, dtype=np.float64)
-    return _rk4_step(s, _Coupling.of(theta, cfg, len(s)), cfg, dt)
+    return _rk4_step(s[None], _Coupling.of(theta, cfg, len(s)), cfg, dt)[0]
 
 
 def _rk4_step(s: FloatArray, c: _Coupling, cfg: CPGConfig, dt: float) -> FloatArray:
+    """:func:`rk4_step` of a (k, n, 2) batch (elementwise: any batch size, same bits)."""
     k1 = _derivative(s, c, cfg)
     k2 = _derivative(s + 0.5 * dt * k1, c, cfg)
     k3 = _derivative(s + 0.5 * dt * k2, c, cfg)
@@ -225,9 +232,10 @@ def integrate(
     s = np.asarray(state, dtype=np.float64)
     h = dt / substeps
     c = _Coupling.of(theta, cfg, len(s))
+    s = s[None]
     for _ in range(substeps):
         s = _rk4_step(s, c, cfg, h)
-    return s
+    return s[0]
 
 
 def _read_only(a: FloatArray) -> FloatArray:
@@ -254,18 +262,21 @@ def phases(state: ArrayLike) -> FloatArray:
 
 
 def normalised(state: ArrayLike) -> FloatArray:
-    """The state projected onto the unit circle, (cos phi_i, sin phi_i): amplitude exactly 1."""
+    """The state projected onto the unit circle, (cos phi_i, sin phi_i): amplitude exactly 1
+    (elementwise: a (4, 2) state or a (..., 4, 2) batch)."""
     s = np.asarray(state, dtype=np.float64)
     r = radius(s)
-    return s / np.where(r > 0.0, r, 1.0)[:, None]
+    return s / np.where(r > 0.0, r, 1.0)[..., None]
 
 
 def rotate(state: ArrayLike, angle: ArrayLike) -> FloatArray:
-    """Each oscillator's state rotated counter-clockwise by ``angle[i]`` (rad), shape (4, 2)."""
+    """Each oscillator's state rotated counter-clockwise by ``angle[..., i]`` (rad), shape
+    (..., 4, 2): one CPG's (4, 2) state or a batch of them."""
     s = np.asarray(state, dtype=np.float64)
     a = np.asarray(angle, dtype=np.float64)
     c, sn = np.cos(a), np.sin(a)
-    return np.column_stack([c * s[:, 0] - sn * s[:, 1], sn * s[:, 0] + c * s[:, 1]])
+    x, y = s[..., 0], s[..., 1]
+    return np.stack([c * x - sn * y, sn * x + c * y], axis=-1)
 
 
 def uniform_phase(phi: ArrayLike, duty_factor: float) -> FloatArray:
@@ -293,11 +304,12 @@ def crossings(before: ArrayLike, after: ArrayLike) -> tuple[BoolArray, BoolArray
 
     Stance start: ``y`` goes from < 0 to >= 0 with ``x > 0``. Swing start: ``y`` goes from
     > 0 to <= 0 with ``x < 0``. Valid while a step turns each oscillator by less than pi.
+    States are (4, 2), or (k, 4, 2) for a batch (then the flags are (k, 4)).
     """
     b = np.asarray(before, dtype=np.float64)
     a = np.asarray(after, dtype=np.float64)
-    stance = (b[:, 1] < 0.0) & (a[:, 1] >= 0.0) & (a[:, 0] > 0.0)
-    swing = (b[:, 1] > 0.0) & (a[:, 1] <= 0.0) & (a[:, 0] < 0.0)
+    stance = (b[..., 1] < 0.0) & (a[..., 1] >= 0.0) & (a[..., 0] > 0.0)
+    swing = (b[..., 1] > 0.0) & (a[..., 1] <= 0.0) & (a[..., 0] < 0.0)
     return stance, swing
 
 
@@ -335,33 +347,20 @@ class CPG:
         """Advance by ``dt`` (s) in ``substeps`` RK4 steps; returns the new state (4, 2).
 
         ``last_events = (stance_started, swing_started)``, bool arrays in ``LEGS`` order,
-        flags the crossings found in any substep.
+        flags the crossings found in any substep. The same code as :func:`step_together`
+        (a batch of one).
         """
-        if not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be finite and > 0, got {dt!r}")
-        if substeps < 1:
-            raise ValueError(f"substeps must be >= 1, got {substeps}")
-        stance = np.zeros(N_LEGS, dtype=bool)
-        swing = np.zeros(N_LEGS, dtype=bool)
-        h = dt / substeps
-        coupling = self._coupling()
-        rotating = bool(np.any(self.phase_rate != 0.0))
-        for _ in range(substeps):
-            new = _rk4_step(np.asarray(self.state, dtype=np.float64), coupling, self.cfg, h)
-            if rotating:
-                new = rotate(new, self.phase_rate * h)
-            st, sw = crossings(self.state, new)
-            stance |= st
-            swing |= sw
-            self.state = new
-        self.time += dt
-        self.last_events = (stance, swing)
+        step_together((self,), dt, substeps)
         return self.state
 
     def peek(self, dt: float) -> FloatArray:
         """The state one RK4 step of ``dt`` (s) ahead, without the ``phase_rate`` rotation
         and without changing the CPG (a look-ahead, e.g. for the feed-forward)."""
-        return _rk4_step(np.asarray(self.state, dtype=np.float64), self._coupling(), self.cfg, dt)
+        return peek_together((self,), dt)[0]
+
+    def batch_key(self) -> tuple[str, CPGConfig]:
+        """CPGs with equal keys share ``theta`` and ``cfg``: one batch of eqs 1-4."""
+        return self.gait, self.cfg
 
     def _coupling(self) -> _Coupling:
         """The coupling terms of the current ``theta`` and ``cfg``, recomputed only when
@@ -379,3 +378,75 @@ class CPG:
     def __repr__(self) -> str:
         phi = ", ".join(f"{leg}={p:.2f}" for leg, p in zip(LEGS, self.phases(), strict=True))
         return f"CPG(gait={self.gait!r}, t={self.time:.3f}, phases=({phi}))"
+
+
+def _check_step(dt: float, substeps: int) -> None:
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+    if substeps < 1:
+        raise ValueError(f"substeps must be >= 1, got {substeps}")
+
+
+def _batches(cpgs: Sequence[CPG]) -> list[list[int]]:
+    """Indices of ``cpgs`` grouped by :meth:`CPG.batch_key`, in first-seen order."""
+    if len(cpgs) == 1:
+        return [[0]]
+    groups: dict[tuple[str, CPGConfig], list[int]] = {}
+    for i, cpg in enumerate(cpgs):
+        groups.setdefault(cpg.batch_key(), []).append(i)
+    return list(groups.values())
+
+
+def _stacked(cpgs: Sequence[CPG], members: list[int]) -> FloatArray:
+    if len(members) == 1:
+        return np.asarray(cpgs[members[0]].state, dtype=np.float64)[None]
+    return np.stack([cpgs[i].state for i in members]).astype(np.float64, copy=False)
+
+
+def step_together(cpgs: Sequence[CPG], dt: float, substeps: int = 1) -> None:
+    """:meth:`CPG.step` of every CPG in ``cpgs``: those with the same gait and config are
+    integrated as one (k, 4, 2) batch, so the numpy calls per step do not grow with k.
+
+    Each CPG ends in exactly the state (bit for bit) and with the events it would have had
+    stepped alone: the operations on its elements are the same, only the batch is wider.
+    """
+    _check_step(dt, substeps)
+    h = dt / substeps
+    for members in _batches(cpgs):
+        first = cpgs[members[0]]
+        coupling, cfg = first._coupling(), first.cfg
+        s = _stacked(cpgs, members)
+        rate = np.stack([cpgs[i].phase_rate for i in members])
+        rotating = np.any(rate != 0.0, axis=1)
+        every, some = bool(rotating.all()), bool(rotating.any())
+        stance = np.zeros(s.shape[:2], dtype=bool)
+        swing = np.zeros(s.shape[:2], dtype=bool)
+        for _ in range(substeps):
+            new = _rk4_step(s, coupling, cfg, h)
+            if every:
+                new = rotate(new, rate * h)
+            elif some:
+                new[rotating] = rotate(new[rotating], rate[rotating] * h)
+            st, sw = crossings(s, new)
+            stance |= st
+            swing |= sw
+            s = new
+        for k, i in enumerate(members):
+            cpg = cpgs[i]
+            cpg.state = s[k]
+            cpg.time += dt
+            cpg.last_events = (stance[k], swing[k])
+
+
+def peek_together(cpgs: Sequence[CPG], dt: float) -> list[FloatArray]:
+    """:meth:`CPG.peek` of every CPG in ``cpgs`` (batched as :func:`step_together`)."""
+    out: list[FloatArray] = [_EMPTY] * len(cpgs)
+    for members in _batches(cpgs):
+        first = cpgs[members[0]]
+        ahead = _rk4_step(_stacked(cpgs, members), first._coupling(), first.cfg, dt)
+        for k, i in enumerate(members):
+            out[i] = ahead[k]
+    return out
+
+
+_EMPTY = np.empty((0, 2))

@@ -87,12 +87,14 @@ def shaped_hip_input(x: ArrayLike, y: ArrayLike, cfg: JointTargetConfig) -> Floa
 
 
 def joints_from_leg(leg_angle: ArrayLike, knee: ArrayLike) -> FloatArray:
-    """Interleave (hip, knee) per leg in JOINT_NAMES order; hip = leg angle + knee / 2."""
+    """Interleave (hip, knee) per leg in JOINT_NAMES order; hip = leg angle + knee / 2.
+    Shapes (4,) -> (8,), or (..., 4) -> (..., 8) for a batch."""
     leg_angle = np.asarray(leg_angle, dtype=np.float64)
     knee = np.asarray(knee, dtype=np.float64)
-    q = np.empty(2 * C.N_LEGS)
-    q[0::2] = leg_angle + 0.5 * knee
-    q[1::2] = knee
+    shape = np.broadcast_shapes(leg_angle.shape, knee.shape)
+    q = np.empty((*shape[:-1], 2 * C.N_LEGS))
+    q[..., 0::2] = leg_angle + 0.5 * knee
+    q[..., 1::2] = knee
     return q
 
 
@@ -107,29 +109,35 @@ def joint_targets(
 ) -> FloatArray:
     """The 8 joint targets (rad) for CPG state (4, 2); ``scale`` in [0, 1] fades the knee lift in.
 
+    Elementwise over legs, so a batch works the same, bit for bit: states (..., 4, 2) with
+    amplitudes, ``stance_angle`` and ``extension`` that broadcast to (..., 4) and ``scale``
+    to (..., 1) give targets (..., 8). A NaN ``stance_angle`` entry is the same as None for
+    that leg, zero ``extension`` the same as None.
+
     Only the knee lift is scaled: the hip amplitudes start at 0 (``Amplitudes.zeros``), so
     the leg angle starts continuous anyway, and scaling it made the first steps land up to
     0.15 m short of their footholds. ``extension`` (m, per leg) lengthens the levelled legs
     (the controller's ground seeking); None or zeros leave them at the stance height.
     """
     s = np.asarray(state, dtype=np.float64)
-    leg = hip_signal(shaped_hip_input(s[:, 0], s[:, 1], cfg), amps, amp_cfg)
+    x, y = s[..., 0], s[..., 1]
+    leg = hip_signal(shaped_hip_input(x, y, cfg), amps, amp_cfg)
     if cfg.stance_profile == "affine":
-        xl = (2.0 / np.pi) * np.arcsin(np.clip(s[:, 0], -1.0, 1.0))
+        xl = (2.0 / np.pi) * np.arcsin(np.clip(x, -1.0, 1.0))
         start = np.where(
             amps.u > 0.0,
             -np.arcsin(np.clip(amps.u / amp_cfg.leg_length, 0.0, 1.0)),
             amps.theta_plus,
         )
         affine = start * 0.5 * (1.0 + xl) - amps.theta_minus * 0.5 * (1.0 - xl)
-        leg = np.where(s[:, 1] >= 0.0, affine, leg)
+        leg = np.where(y >= 0.0, affine, leg)
     if stance_angle is not None:
         # Controller-integrated stance leg angles (the "velocity" stance mode); NaN entries
         # keep the phase-driven stance profile for that leg.
         sa = np.asarray(stance_angle, dtype=np.float64)
-        leg = np.where((s[:, 1] >= 0.0) & np.isfinite(sa), sa, leg)
+        leg = np.where((y >= 0.0) & np.isfinite(sa), sa, leg)
     base = level_knee(leg, cfg, extension) if cfg.level_hips else cfg.knee_stance
-    knee = base + scale * (knee_angle(s[:, 1], cfg) - cfg.knee_stance)
+    knee = base + scale * (knee_angle(y, cfg) - cfg.knee_stance)
     return joints_from_leg(leg, knee)
 
 
@@ -148,4 +156,4 @@ def level_knee(
 def leg_angles(q: ArrayLike) -> FloatArray:
     """Inverse of :func:`joints_from_leg` for the hips: leg angle = hip - knee / 2 (rad)."""
     q = np.asarray(q, dtype=np.float64)
-    return q[0::2] - 0.5 * q[1::2]
+    return q[..., 0::2] - 0.5 * q[..., 1::2]

@@ -23,10 +23,12 @@ from frog_env.cpg import (
     limit_cycle_state,
     locked_radius,
     normalised,
+    peek_together,
     phase_differences,
     phases,
     radius,
     rk4_step,
+    step_together,
 )
 
 DT = 0.002
@@ -408,3 +410,55 @@ def test_cpg_step_and_peek_follow_gait_and_config_changes() -> None:
         np.testing.assert_array_equal(cpg.state, before)  # peek changes nothing
         after = cpg.step(0.01, substeps=5)
         np.testing.assert_array_equal(after, integrate(before, cpg.theta, cpg.cfg, 0.01, 5))
+
+
+cpg_specs = st.lists(
+    st.tuples(
+        st.sampled_from(sorted(GAIT_OFFSETS)),
+        st.sampled_from([0.6, 0.8, 1.2]),  # period (s): a few configs, shared by some CPGs
+        st.floats(0.0, 2 * math.pi),
+        st.floats(0.7, 1.3),
+        st.lists(st.sampled_from([0.0, 0.0, 1.5, -2.0]), min_size=4, max_size=4),
+    ),
+    min_size=1,
+    max_size=9,
+)
+
+
+def _cpgs(specs: list) -> list[CPG]:
+    out = []
+    configs = {p: CPGConfig.from_timing(p, 0.75) for p in (0.6, 0.8, 1.2)}
+    for gait, period, phase0, scale, rate in specs:
+        cpg = CPG(configs[period], gait, phase0=phase0)
+        cpg.state = cpg.state * scale
+        cpg.phase_rate = np.array(rate)
+        out.append(cpg)
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(cpg_specs, st.integers(1, 5))
+def test_stepping_together_is_stepping_alone_bit_for_bit(specs: list, substeps: int) -> None:
+    """CPGs of mixed gaits, configs, radii and phase rates stepped (and peeked) as one batch
+    end in exactly the states and events each has stepped on its own."""
+    together, alone = _cpgs(specs), _cpgs(specs)
+    for _ in range(12):
+        step_together(together, 0.02, substeps)
+        for cpg in alone:
+            cpg.step(0.02, substeps)
+        ahead = peek_together(together, 0.02)
+        for a, b, p in zip(together, alone, ahead, strict=True):
+            assert a.state.tobytes() == b.state.tobytes()
+            assert p.tobytes() == b.peek(0.02).tobytes()
+            for got, want in zip(a.last_events, b.last_events, strict=True):
+                np.testing.assert_array_equal(got, want)
+            assert a.time == b.time
+
+
+def test_step_together_checks_its_arguments_once() -> None:
+    cpgs = [CPG(), CPG()]
+    with pytest.raises(ValueError, match="dt must be finite and > 0, got nan"):
+        step_together(cpgs, float("nan"))
+    with pytest.raises(ValueError, match="substeps must be >= 1, got 0"):
+        step_together(cpgs, 0.02, 0)
+    assert all(c.time == 0.0 for c in cpgs)
