@@ -7,9 +7,10 @@ count; PPO's torch runs on one thread, as in ``train/ppo.py``):
 * ``scripted.n1``: ``env.step`` of the scripted baseline (zero-residual
   ``FrogCrossFoothold-v0``) on the dense suite's test layouts ``0 .. episodes - 1`` in turn;
   resets are timed apart (``reset_cpu_s``);
-* ``scripted.batch``: the same for N robots (``--robots``, 32) at once. No batched vector env
-  exists yet, so this is N single envs stepped one after the other (``mode``); its rate is
-  robot-seconds (simulated seconds summed over the robots) per CPU second;
+* ``scripted.batch``: the same for N robots (``--robots``, 32) at once, through the native
+  vector env, whose robots step in lockstep with their CPG work batched (``mode``); its rate
+  is robot-seconds (simulated seconds summed over the robots) per CPU second. N = 1 runs
+  the same vector env with one robot;
 * ``ant``: ``env.step`` of Gymnasium's ``Ant-v5`` with uniform random actions;
 * ``ppo``: SB3 PPO ``learn()`` on a ``DummyVecEnv`` of two foothold envs (dense suite's
   settings, generated layouts), rollout collection, resets and updates together: samples
@@ -36,12 +37,15 @@ from dataclasses import dataclass, field
 from typing import Any, Final
 
 import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from numpy.typing import NDArray
 
 from baselines.cli import bounded_int, positive_seconds
 from baselines.policies import ScriptedPolicy
 from baselines.provenance import code_source, machine, versions
 from baselines.results_io import atomic_write_json, check_writable
-from baselines.rollout import make_env
+from baselines.rollout import env_kwargs_for, make_env
 from baselines.suites import DENSE, Suite
 from benchmarks.step_rate import ANT_ID, CLOCKS
 
@@ -50,11 +54,13 @@ ROBOTS: Final = 32
 PPO_ENVS: Final = 2
 PPO_N_STEPS: Final = 32
 """PPO rollout length per env: one rollout is ``PPO_N_STEPS * PPO_ENVS`` samples."""
-N_MODE: Final = "sequential"
-"""How the N-robot figure is made today: N single envs, stepped one after the other."""
+N_MODE: Final = "lockstep"
+"""How the N-robot figure is made: the native vector env, robots in lockstep."""
 N_MODE_NOTE: Final = (
-    "no batched vector env exists yet: N single FrogCrossFoothold-v0 envs stepped one after "
-    "the other in one process (what a batched env would replace)"
+    "the native vector env of FrogCrossFoothold-v0: N robots in one process, each robot's "
+    "controller Python on its own, the CPG integration and look-ahead of all robots batched "
+    "per control step (frog_env.lockstep); physics, joint targets, inverse dynamics and the "
+    "other stages still per robot"
 )
 
 
@@ -86,45 +92,58 @@ class Rounds:
 
 
 class ScriptedRobots:
-    """N scripted envs on a suite's test layouts, stepped one after the other."""
+    """N scripted robots on a suite's test layouts, stepped together: one native vector env
+    (``gym.make_vec(..., vectorization_mode="vector_entry_point")``, autoreset disabled),
+    whose robots run in lockstep with their CPG work batched (:mod:`frog_env.lockstep`)."""
 
     def __init__(self, n: int, suite: Suite, episodes: int) -> None:
         self.policy = ScriptedPolicy()
-        self.suite, self.episodes = suite, episodes
-        self.envs = [make_env(self.policy, suite) for _ in range(n)]
-        self.obs: list[Any] = [None] * n
+        self.suite, self.episodes, self.n = suite, episodes, n
+        self.venv = gym.make_vec(
+            self.policy.env_id,
+            num_envs=n,
+            vectorization_mode="vector_entry_point",
+            autoreset_mode=AutoresetMode.DISABLED,
+            **env_kwargs_for(self.policy, suite),
+        )
+        self.robots = [self.venv.unwrapped.robot(k).unwrapped for k in range(n)]
+        self.obs: Any = None
         self.next_index = [k % episodes for k in range(n)]
         self.reset_cpu, self.resets, self.env_steps = 0.0, 0, 0
-        for k in range(n):
-            self._reset(k)
+        self._reset(np.ones(n, dtype=bool))
 
-    def _reset(self, k: int) -> None:
-        """Robot ``k`` on its next layout (``k``, ``k + 1``, ... modulo ``episodes``)."""
-        index = self.next_index[k]
-        self.next_index[k] = (index + 1) % self.episodes
+    def _reset(self, mask: NDArray[np.bool_]) -> None:
+        """The robots of ``mask``, each on its next layout (``k``, ``k + 1``, ... modulo
+        ``episodes``)."""
+        seeds: list[int | None] = [None] * self.n
+        layouts: list[Any] = [None] * self.n
+        for k in np.nonzero(mask)[0].tolist():
+            index = self.next_index[k]
+            self.next_index[k] = (index + 1) % self.episodes
+            seeds[k], layouts[k] = self.suite.episode_seed(index), self.suite.layout(index)
         cpu0 = time.process_time()
-        seed = self.suite.episode_seed(index)
-        layout = self.suite.layout(index)
-        self.obs[k], _ = self.envs[k].reset(seed=seed, options={"layout": layout})
-        self.policy.reset(seed)
+        obs, _ = self.venv.reset(seed=seeds, options={"layout": layouts, "reset_mask": mask})
+        for k in np.nonzero(mask)[0].tolist():
+            self.policy.reset(seeds[k])
         self.reset_cpu += time.process_time() - cpu0
-        self.resets += 1
+        self.resets += int(mask.sum())
+        self.obs = obs
 
     def step_all(self) -> tuple[float, float, float]:
-        """One env step of every robot: robot-seconds simulated, CPU and wall s of the steps
+        """One env step of every robot: robot-seconds simulated, CPU and wall s of the step
         (the resets of robots whose episode ended are timed apart)."""
-        sim = cpu = wall = 0.0
-        for k, env in enumerate(self.envs):
-            data = env.unwrapped.data
-            t0 = float(data.time)
-            cpu0, wall0 = time.process_time(), time.perf_counter()
-            self.obs[k], _, terminated, truncated, _ = env.step(self.policy.act(self.obs[k]))
-            cpu += time.process_time() - cpu0
-            wall += time.perf_counter() - wall0
-            sim += float(data.time) - t0
-            self.env_steps += 1
-            if terminated or truncated or float(data.time) >= self.suite.max_time:
-                self._reset(k)
+        t0 = [float(r.data.time) for r in self.robots]
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        actions = np.stack([self.policy.act(o) for o in self.obs])
+        self.obs, _, terminated, truncated, _ = self.venv.step(actions)
+        cpu = time.process_time() - cpu0
+        wall = time.perf_counter() - wall0
+        now = [float(r.data.time) for r in self.robots]
+        sim = sum(b - a for a, b in zip(t0, now, strict=True))
+        self.env_steps += self.n
+        ended = terminated | truncated | (np.asarray(now) >= self.suite.max_time)
+        if ended.any():
+            self._reset(ended)
         return sim, cpu, wall
 
     def round(self, budget: float, out: Rounds) -> None:
@@ -136,8 +155,7 @@ class ScriptedRobots:
         out.add(sim, cpu, wall)
 
     def close(self) -> None:
-        for env in self.envs:
-            env.close()
+        self.venv.close()
 
 
 def _ant_round(env: gym.Env, budget: float, out: Rounds) -> None:

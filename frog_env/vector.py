@@ -23,6 +23,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
+from frog_env.lockstep import run_together
 from frog_env.terrain import Layout, load_layout
 
 __all__ = [
@@ -30,6 +31,7 @@ __all__ = [
     "FrogCrossFootholdVectorEnv",
     "FrogCrossVectorEnv",
     "FrogVectorEnv",
+    "LockstepEnvs",
     "RobotBatch",
     "SingleEnvLoop",
 ]
@@ -122,6 +124,36 @@ class SingleEnvLoop:
     def close(self) -> None:
         for env in self.envs:
             env.close()
+
+
+class LockstepEnvs(SingleEnvLoop):
+    """N single envs of a controller id stepped in lockstep: each robot runs its own env
+    step (:meth:`step_requests`), and the CPG work of all robots' control steps is served
+    in one batched call per round (:func:`frog_env.lockstep.run_together`). Each robot is
+    still bit for bit the env ``gym.make`` builds; resets run robot by robot."""
+
+    def step(self, index: NDArray[np.intp], actions: NDArray[Any]) -> StepBatch:
+        n = len(index)
+        obs = np.empty((n, *self.single_observation_space.shape), np.float32)
+        rewards = np.zeros(n, np.float64)
+        terminated = np.zeros(n, np.bool_)
+        truncated = np.zeros(n, np.bool_)
+        robots = [self.envs[i] for i in index.tolist()]
+        results = run_together(
+            [env.step_requests(actions[k]) for k, env in enumerate(robots)]  # type: ignore[attr-defined]
+        )
+        infos: list[Info] = []
+        for k, (o, r, term, trunc, info) in enumerate(results):
+            obs[k], rewards[k], terminated[k], truncated[k] = o, r, term, trunc
+            infos.append(info)
+        return obs, rewards, terminated, truncated, infos
+
+
+def _robot_batch(creator: Callable[..., gym.Env], kwargs: Info, num_envs: int) -> RobotBatch:
+    """:class:`LockstepEnvs` for env classes that can step in lockstep (``step_requests``:
+    the controller ids), else :class:`SingleEnvLoop`."""
+    batch = LockstepEnvs if callable(getattr(creator, "step_requests", None)) else SingleEnvLoop
+    return batch(lambda: creator(**kwargs), num_envs)
 
 
 def _count(name: str, value: Any, allow_none: bool = False) -> int | None:
@@ -236,7 +268,7 @@ class FrogVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], NDArray[
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
         creator = load_env_creator(spec.entry_point)  # type: ignore[arg-type]
         kwargs = {**spec.kwargs, **env_kwargs}
-        self.robots: RobotBatch = SingleEnvLoop(lambda: creator(**kwargs), n)
+        self.robots: RobotBatch = _robot_batch(creator, kwargs, n)
         self.num_envs = n
         self.metadata = {**self.robots.metadata, "autoreset_mode": self.autoreset_mode}
         self.render_mode = self.robots.render_mode

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+from collections.abc import Generator
+from typing import Any
 
 import gymnasium as gym
 import mujoco
@@ -92,17 +94,17 @@ def test_after_a_stop_the_legs_hold_where_they_stand() -> None:
     env = gym.make("frog_env/FrogCrossFoothold-v0")
     env.reset(seed=0, options={"layout": layout})
     ctl = env.unwrapped.controller
-    finish = ctl.finish
+    finish_steps = ctl.finish_steps  # what the env's control step runs
     before_halt: list[np.ndarray] = []
 
-    def spy(data: mujoco.MjData) -> np.ndarray:
+    def spy(data: mujoco.MjData) -> Generator[Any, Any, np.ndarray]:
         q = ctl.last_q_des.copy()
-        out = finish(data)
+        out = yield from finish_steps(data)
         if ctl.halted and not before_halt:
             before_halt.append(leg_angles(q))
         return out
 
-    ctl.finish = spy  # type: ignore[method-assign]
+    ctl.finish_steps = spy  # type: ignore[method-assign]
     terminated = False
     for _ in range(80):
         _, _, terminated, _, info = env.step(np.zeros(env.action_space.shape, np.float32))
@@ -422,15 +424,15 @@ def test_a_stop_after_a_walk_lifts_one_leg_at_a_time_and_comes_to_rest() -> None
     env = impassable_episode(179)
     ctl = env.unwrapped.controller
     in_air: list[int] = []
-    finish = ctl.finish
+    finish_steps = ctl.finish_steps  # what the env's control step runs
 
-    def logged(data: mujoco.MjData) -> np.ndarray:
-        out = finish(data)
+    def logged(data: mujoco.MjData) -> Generator[Any, Any, np.ndarray]:
+        out = yield from finish_steps(data)
         if ctl.stopping and not ctl.halted and ctl.cpg.gait != "trot":
             in_air.append(int(np.sum(ctl.cpg.state[:, 1] < 0.0)))
         return out
 
-    ctl.finish = logged
+    ctl.finish_steps = logged
     info = run_to_end(env)
     assert in_air and max(in_air) == 1
     assert info["stopped"] and not info["fell"] and env.unwrapped.violations == 0

@@ -17,7 +17,7 @@ def test_main_writes_every_figure_and_says_how_n_robots_are_run(tmp_path, capsys
     assert throughput.main([*argv, "--ppo-steps", "4", "--json", str(out)]) == 0
     res = json.loads(out.read_text(encoding="utf-8"))
     batch, one = res["scripted"]["batch"], res["scripted"]["n1"]
-    assert batch["robots"] == 2 and batch["mode"] == "sequential" and "no batched" in batch["note"]
+    assert batch["robots"] == 2 and batch["mode"] == "lockstep" and "batched" in batch["note"]
     for fig in (one, batch):
         assert fig["robot_sim_s_per_cpu_s"] > 0 and fig["env_steps"] >= fig["robots"]
         assert fig["resets"] >= fig["robots"] and fig["reset_cpu_s"] >= 0

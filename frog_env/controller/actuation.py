@@ -23,6 +23,7 @@ from frog_env.checks import check_fields, check_non_negative
 from frog_env.control import InverseDynamics, actuator_command
 from frog_env.cpg import normalised
 from frog_env.joint_targets import joint_targets, joints_from_leg, leg_angles
+from frog_env.lockstep import CPGPeek, JointTargets, Steps, run_alone
 
 from .oscillator import GaitCPG
 from .sensors import Sensors
@@ -123,6 +124,33 @@ class Actuation:
             extension if extension.any() else None,
         )
 
+    def targets_request(
+        self,
+        states: FloatArray,
+        amps: Amplitudes,
+        t: float,
+        stance_angles: tuple[FloatArray | None, FloatArray | None],
+        extension: FloatArray,
+    ) -> JointTargets:
+        """:meth:`targets` of the CPG ``states`` (m, 4, 2) with ``stance_angles`` one per
+        state, as one request (:mod:`frog_env.lockstep`): the same bits, batched."""
+        cfg = self.cfg
+        ramp = cfg.actuation.start_ramp
+        scale = 1.0 if ramp <= 0 else min(1.0, t / ramp)
+        stance = np.full((len(states), C.N_LEGS), np.nan)
+        for k, angle in enumerate(stance_angles):
+            if angle is not None:
+                stance[k] = angle
+        return JointTargets(
+            states,
+            self.used_amplitudes(amps),
+            cfg.amplitude,
+            cfg.joints,
+            scale,
+            stance,
+            np.asarray(extension, dtype=np.float64),
+        )
+
     def command(
         self,
         cpg: GaitCPG,
@@ -134,6 +162,22 @@ class Actuation:
         quiet: bool,
         sensors: Sensors,
     ) -> FloatArray:
+        """Actuator commands (ctrl, 8): :meth:`command_steps` run alone."""
+        return run_alone(
+            self.command_steps(cpg, amps, t, stance_angles, extension, deferred, quiet, sensors)
+        )
+
+    def command_steps(
+        self,
+        cpg: GaitCPG,
+        amps: Amplitudes,
+        t: float,
+        stance_angles: tuple[FloatArray | None, FloatArray | None],
+        extension: FloatArray,
+        deferred: BoolArray,
+        quiet: bool,
+        sensors: Sensors,
+    ) -> Steps[FloatArray]:
         """Actuator commands (ctrl, 8): targets now and one step ahead (``stance_angles``:
         velocity-stance angles now and ahead), and the inverse dynamics with the stance
         sub-model for the loaded stance legs.
@@ -142,14 +186,18 @@ class Actuation:
         gated: ``quiet_gated_lift_off``) reaching it in the look-ahead, is kept at its state
         in the look-ahead: the swing's velocity and acceleration feed-forward would kick off
         a foot that may have to stay on the ground."""
-        q_des = self.targets(cpg.state, amps, t, stance_angles[0], extension)
-        ahead = cpg.peek(self.dt)
+        ahead = yield CPGPeek(cpg, self.dt)  # cpg.peek(self.dt), batched with other robots
+        assert ahead is not None
         waiting = deferred
         if quiet:
             waiting = waiting | (cpg.in_stance() & (ahead[:, 1] < 0.0))
         if waiting.any():
             ahead = np.where(waiting[:, None], cpg.state, ahead)
-        q_next = self.targets(ahead, amps, t, stance_angles[1], extension)
+        both = yield self.targets_request(
+            np.stack([cpg.state, ahead]), amps, t, stance_angles, extension
+        )
+        assert both is not None
+        q_des, q_next = both[0], both[1]
         q_prev = q_des if self._q_prev is None else self._q_prev
         qd_des = (q_next - q_prev) / (2 * self.dt)
         qdd_des = (q_next - 2 * q_des + q_prev) / (self.dt * self.dt)

@@ -18,6 +18,7 @@ from frog_env import robot
 from frog_env.amplitude import Amplitudes
 from frog_env.control import InverseDynamics
 from frog_env.joint_targets import leg_angles
+from frog_env.lockstep import CPGStep, Steps, run_alone
 from frog_env.perception import ForbiddenMap
 from frog_env.planner import Plan
 from frog_env.sim import Touchdown
@@ -201,6 +202,11 @@ class ScriptedController:
         """First half of a control step: integrate the CPG, detect phase events, and at a
         period boundary ask the planner for a proposal. True if a proposal awaits
         :meth:`commit` (the residual envs let the agent act at that point)."""
+        return run_alone(self.advance_steps(data, fmap))
+
+    def advance_steps(self, data: mujoco.MjData, fmap: ForbiddenMap) -> Steps[bool]:
+        """:meth:`advance` as a generator that yields its CPG integration
+        (:mod:`frog_env.lockstep`), so that a batch of robots can integrate together."""
         cfg = self.cfg
         s = self._sensors = Sensors.read(data, self.ids)
         self._t += self.dt
@@ -218,7 +224,7 @@ class ScriptedController:
         else:
             rate = np.zeros(C.N_LEGS)
         self.cpg.set_phase_rate(rate)
-        self.cpg.step(self.dt, cfg.cpg_substeps)
+        yield CPGStep(self.cpg, self.dt, cfg.cpg_substeps)
         self._events = self.cpg.last_events
         v_cmd = self.trunk.nominal(s.trunk_x, self.cpg.cfg.period, self.stopping)
         gating = self.gating
@@ -357,6 +363,11 @@ class ScriptedController:
 
     def finish(self, data: mujoco.MjData) -> FloatArray:
         """Second half of a control step: phase-event amplitudes, swing retargeting, torques."""
+        return run_alone(self.finish_steps(data))
+
+    def finish_steps(self, data: mujoco.MjData) -> Steps[FloatArray]:
+        """:meth:`finish` as a generator that yields the feed-forward's CPG look-ahead
+        (:mod:`frog_env.lockstep`)."""
         s = self._read(data)
         if self.halted:
             return self.actuation.hold(s)
@@ -388,15 +399,17 @@ class ScriptedController:
                 return self.actuation.hold(s)
         v_cmd = self.trunk.v_cmd
         angles = (self.stance.angles(v_cmd, ahead=False), self.stance.angles(v_cmd, ahead=True))
-        return self.actuation.command(
-            self.cpg,
-            self.amps,
-            self._t,
-            angles,
-            self.stance.extension,
-            self.gates.deferred,
-            self.quiet_lift_offs,
-            s,
+        return (
+            yield from self.actuation.command_steps(
+                self.cpg,
+                self.amps,
+                self._t,
+                angles,
+                self.stance.extension,
+                self.gates.deferred,
+                self.quiet_lift_offs,
+                s,
+            )
         )
 
     def on_touchdown(self, leg: int, x: float, t: float) -> None:

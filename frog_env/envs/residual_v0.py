@@ -21,6 +21,7 @@ from frog_env.controller import ControllerConfig, ScriptedController
 from frog_env.envs.base import FrogBaseEnv
 from frog_env.envs.frog_cross_v0 import check_action
 from frog_env.feedback import FEEDBACK_PARTS, FEEDBACK_SIZE, Feedback, pitch_of
+from frog_env.lockstep import Steps, run_alone
 
 STILL_SPEED = 0.05
 """Trunk speed (m/s) below which a halted robot counts as at rest."""
@@ -44,6 +45,8 @@ PROPOSAL_PARTS = {
 }
 """Observation parts the residual ids append: the planner's proposal, the feet and the
 proposed footholds' clearances to the perceived zones (20)."""
+StepResult = tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]
+"""What ``env.step`` returns: obs, reward, terminated, truncated, info."""
 AMPLITUDE_PARTS = {"theta_plus": 4, "theta_minus": 4, "cpg_state": 8}
 """Further parts of ``FrogCrossAmplitude-v0``: current amplitudes and CPG state (16)."""
 
@@ -123,12 +126,12 @@ class _ScriptedEnv(FrogBaseEnv):
             cfg, amplitude=replace(cfg.amplitude, leg_length=cfg.amplitude.leg_length * scale)
         )
 
-    def _control_step(self) -> bool:
+    def _control_steps(self) -> Steps[bool]:
         """Finish the controller's control step, step the physics; True if the episode ends."""
         ctl = self.controller
         assert ctl is not None
         n_before, logs_before = len(self._acc.touchdowns), len(ctl.footholds)
-        done = self._advance(ctl.finish(self.data))
+        done = self._advance((yield from ctl.finish_steps(self.data)))
         ctl.on_touchdowns(self._acc.touchdowns[n_before:])
         if len(ctl.footholds) > logs_before:
             new = ctl.footholds[logs_before:]
@@ -179,11 +182,22 @@ class _ScriptedEnv(FrogBaseEnv):
             }
         )
 
-    def _period_start(self) -> bool:
-        """Advance the controller; at a period boundary refresh the perceived map first."""
+    def _period_start_steps(self) -> Steps[bool]:
+        """Advance the controller; True at a period boundary (a proposal awaits commit)."""
         ctl = self.controller
         assert ctl is not None and self.perception is not None
-        return ctl.advance(self.data, self.perception.map)
+        return (yield from ctl.advance_steps(self.data, self.perception.map))
+
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        """One env step: :meth:`step_requests` with its CPG work served at once."""
+        return run_alone(self.step_requests(action))
+
+    def step_requests(self, action: NDArray[np.float32]) -> Steps[StepResult]:
+        """The env step as a generator of CPG requests (:mod:`frog_env.lockstep`): a vector
+        env runs several robots' steps together and batches their CPG work."""
+        raise NotImplementedError
 
     def _update_map(self) -> None:
         assert self.perception is not None
@@ -315,14 +329,14 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
 
     def _on_reset(self) -> None:
         super()._on_reset()
-        self._run_to_period_start()
+        run_alone(self._run_to_period_start())
 
-    def _run_to_period_start(self) -> bool:
+    def _run_to_period_start(self) -> Steps[bool]:
         """Step physics until the controller reaches a planning point; True if it ended."""
         for _ in range(MAX_PERIOD_STEPS):
-            if self._period_start():
+            if (yield from self._period_start_steps()):
                 return False
-            if self._control_step():
+            if (yield from self._control_steps()):
                 return True
         return False
 
@@ -334,9 +348,7 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
         extra = np.concatenate([self._controller_features(), self._feedback_features()])
         return np.concatenate([base, extra.astype(np.float32)])
 
-    def step(
-        self, action: NDArray[np.float32]
-    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+    def step_requests(self, action: NDArray[np.float32]) -> Steps[StepResult]:
         act, clipped = check_action(action, self.action_space.shape)
         ctl = self.controller
         assert ctl is not None
@@ -344,10 +356,10 @@ class FrogCrossFootholdEnv(_ScriptedEnv):
         done = False
         if ctl.plan is not None and ctl.new_period:
             ctl.commit(self.data, residual)
-            done = self._control_step()
+            done = yield from self._control_steps()
         if not done:
             self._update_map()
-            done = self._run_to_period_start()
+            done = yield from self._run_to_period_start()
         info = self._extra_info()
         info["action_clipped"] = clipped
         info["residual"] = residual
@@ -411,16 +423,14 @@ class FrogCrossAmplitudeEnv(_ScriptedEnv):
         )
         return np.concatenate([base, extra.astype(np.float32)])
 
-    def step(
-        self, action: NDArray[np.float32]
-    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+    def step_requests(self, action: NDArray[np.float32]) -> Steps[StepResult]:
         act, clipped = check_action(action, self.action_space.shape)
         ctl = self.controller
         assert ctl is not None
         ctl.amplitude_residual = act.reshape(C.N_LEGS, 2) * self.amplitude_residual_scale
-        if self._period_start():
+        if (yield from self._period_start_steps()):
             ctl.commit(self.data, None)
-        done = self._control_step()
+        done = yield from self._control_steps()
         if ctl.new_period and not done:
             self._update_map()
         info = self._extra_info()

@@ -1,0 +1,185 @@
+"""Robots in lockstep: the CPG work of a control step, served for one robot or a batch.
+
+A control step asks the array stages for three things: integrate the oscillators over the
+step (:class:`CPGStep`, in the controller's ``advance``), look one step ahead for the
+feed-forward (:class:`CPGPeek`) and turn the oscillator states now and ahead into joint
+targets (:class:`JointTargets`, both in the actuation). The controller and the envs are
+written as generators that *yield* these requests where they need them and receive the
+answer (``None`` for a step, the look-ahead state for a peek, the targets). Nothing else
+changes: between two requests each robot runs its own Python code, in its own order.
+
+* :func:`run_alone` serves one generator: one robot, one request at a time (what
+  ``env.step`` does).
+* :func:`run_together` serves N generators: each round it collects the pending request
+  of every robot and answers them with one batched call per kind
+  (:func:`frog_env.cpg.step_together`, :func:`frog_env.cpg.peek_together`), so the numpy
+  calls of eqs 1-5 are paid once per round instead of once per robot.
+
+The CPG and the joint targets were about 55 % of a scripted control step's CPU time
+(docs/design.md, section 2); the batched kernels are elementwise, so every robot gets the
+same bits as stepping it alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator, Sequence
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from frog_env.amplitude import AmplitudeConfig, Amplitudes
+from frog_env.cpg import CPG, normalised, peek_together, step_together
+from frog_env.joint_targets import JointTargetConfig, joint_targets
+
+FloatArray = NDArray[np.float64]
+T = TypeVar("T")
+
+
+@dataclass(frozen=True, slots=True)
+class CPGStep:
+    """Integrate ``cpg`` over ``dt`` (s) in ``substeps`` RK4 steps (:meth:`CPG.step`)."""
+
+    cpg: CPG
+    dt: float
+    substeps: int
+
+
+@dataclass(frozen=True, slots=True)
+class CPGPeek:
+    """The state of ``cpg`` one RK4 step of ``dt`` (s) ahead (:meth:`CPG.peek`)."""
+
+    cpg: CPG
+    dt: float
+
+
+@dataclass(frozen=True, slots=True)
+class JointTargets:
+    """The joint targets (rad, (m, 8)) of one robot's CPG ``states`` (m, 4, 2), projected
+    onto the unit circle (:func:`frog_env.cpg.normalised`), with its amplitudes (eq. 5 and
+    8; :func:`frog_env.joint_targets.joint_targets`). ``stance_angle`` (m, 4): NaN keeps a
+    leg's phase-driven stance; ``extension`` (4,) m; ``scale`` the knee lift's fade-in."""
+
+    states: FloatArray
+    amps: Amplitudes
+    amp_cfg: AmplitudeConfig
+    cfg: JointTargetConfig
+    scale: float
+    stance_angle: FloatArray
+    extension: FloatArray
+
+
+Request = CPGStep | CPGPeek | JointTargets
+Reply = FloatArray | None
+Steps = Generator[Request, Reply, T]
+"""A computation that yields :data:`Request` s and returns a ``T``."""
+
+
+def serve(requests: Sequence[Request]) -> list[Reply]:
+    """The replies to ``requests`` (one per request, same order), batched by kind and by
+    (``dt``, ``substeps``)."""
+    replies: list[Reply] = [None] * len(requests)
+    if len(requests) == 1:
+        req = requests[0]
+        if isinstance(req, CPGStep):
+            step_together((req.cpg,), req.dt, req.substeps)
+        elif isinstance(req, CPGPeek):
+            replies[0] = peek_together((req.cpg,), req.dt)[0]
+        else:
+            replies[0] = _targets(req)
+        return replies
+    steps: dict[tuple[float, int], list[CPGStep]] = {}
+    peeks: dict[float, list[int]] = {}
+    targets: dict[tuple[AmplitudeConfig, JointTargetConfig], list[int]] = {}
+    for i, req in enumerate(requests):
+        if isinstance(req, CPGStep):
+            steps.setdefault((req.dt, req.substeps), []).append(req)
+        elif isinstance(req, CPGPeek):
+            peeks.setdefault(req.dt, []).append(i)
+        else:
+            targets.setdefault((req.amp_cfg, req.cfg), []).append(i)
+    for (dt, substeps), group in steps.items():
+        step_together([req.cpg for req in group], dt, substeps)
+    for dt, idx in peeks.items():
+        cpgs = [requests[i].cpg for i in idx]  # type: ignore[union-attr]
+        for i, ahead in zip(idx, peek_together(cpgs, dt), strict=True):
+            replies[i] = ahead
+    for idx in targets.values():
+        for i, q in zip(idx, _targets_together([requests[i] for i in idx]), strict=True):  # type: ignore[misc]
+            replies[i] = q
+    return replies
+
+
+def _targets(req: JointTargets) -> FloatArray:
+    return joint_targets(
+        normalised(req.states),
+        req.amps,
+        req.amp_cfg,
+        req.cfg,
+        req.scale,
+        req.stance_angle,
+        req.extension,
+    )
+
+
+def _targets_together(reqs: list[JointTargets]) -> list[FloatArray]:
+    """:func:`_targets` of requests that share both configs, as one batch of rows."""
+    if len(reqs) == 1:
+        return [_targets(reqs[0])]
+    rows = [len(r.states) for r in reqs]
+
+    def per_row(values: list[FloatArray]) -> FloatArray:
+        return np.concatenate(
+            [np.broadcast_to(v, (m, *np.shape(v))) for v, m in zip(values, rows, strict=True)]
+        )
+
+    amps = Amplitudes(
+        per_row([r.amps.theta_plus for r in reqs]),
+        per_row([r.amps.theta_minus for r in reqs]),
+        per_row([r.amps.u for r in reqs]),
+    )
+    q = joint_targets(
+        normalised(np.concatenate([r.states for r in reqs])),
+        amps,
+        reqs[0].amp_cfg,
+        reqs[0].cfg,
+        per_row([np.array([r.scale]) for r in reqs]),
+        np.concatenate([r.stance_angle for r in reqs]),
+        per_row([r.extension for r in reqs]),
+    )
+    return np.split(q, np.cumsum(rows)[:-1])
+
+
+def run_alone(steps: Steps[T]) -> T:
+    """Run ``steps`` to its end, serving each request at once; its return value."""
+    reply: Reply = None
+    try:
+        while True:
+            reply = serve((steps.send(reply),))[0]
+    except StopIteration as stop:
+        return stop.value  # type: ignore[no-any-return]
+
+
+def run_together(all_steps: Sequence[Steps[Any]]) -> list[Any]:
+    """Run every generator of ``all_steps`` to its end in lockstep rounds (one request of
+    each live generator per round, served by :func:`serve`); their return values in order.
+
+    Each generator sees exactly the replies it would get from :func:`run_alone`."""
+    results: list[Any] = [None] * len(all_steps)
+    pending: dict[int, Request] = {}
+    for i, steps in enumerate(all_steps):
+        try:
+            pending[i] = next(steps)
+        except StopIteration as stop:
+            results[i] = stop.value
+    while pending:
+        live = list(pending)
+        replies = serve([pending[i] for i in live])
+        for i, reply in zip(live, replies, strict=True):
+            try:
+                pending[i] = all_steps[i].send(reply)
+            except StopIteration as stop:
+                results[i] = stop.value
+                del pending[i]
+    return results

@@ -1,0 +1,132 @@
+"""Robots in lockstep (frog_env.lockstep): batched CPG work, every robot bit for bit alone."""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Generator
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import frog_env  # noqa: F401
+from baselines.suites import get_suite
+from frog_env.amplitude import AmplitudeConfig, Amplitudes
+from frog_env.cpg import CPG, normalised
+from frog_env.joint_targets import JointTargetConfig, joint_targets
+from frog_env.lockstep import CPGPeek, CPGStep, JointTargets, run_alone, run_together, serve
+
+SUITES = ("dense", "payload", "slippery", "weak", "pushed", "miscalibrated", "robust")
+
+
+def _counting(cpg: CPG, steps: int, peek_every: int) -> Generator[Any, Any, list[bytes]]:
+    """Steps ``cpg`` ``steps`` times, peeking after every ``peek_every``-th; returns what it saw."""
+    seen: list[bytes] = []
+    for k in range(steps):
+        yield CPGStep(cpg, 0.02, 4)
+        seen.append(cpg.state.tobytes())
+        if k % peek_every == 0:
+            ahead = yield CPGPeek(cpg, 0.01)
+            seen.append(ahead.tobytes())
+    return seen
+
+
+def test_run_together_gives_each_generator_the_replies_it_gets_alone() -> None:
+    """Generators of different lengths, one that never yields, and mixed step/peek rounds."""
+    specs = [(0, 1), (3, 1), (7, 2), (1, 5), (12, 3)]
+    alone = [run_alone(_counting(CPG(phase0=0.1 * i), n, p)) for i, (n, p) in enumerate(specs)]
+    together = run_together(
+        [_counting(CPG(phase0=0.1 * i), n, p) for i, (n, p) in enumerate(specs)]
+    )
+    assert together == alone
+    assert together[0] == []
+
+
+def test_serve_answers_each_request_in_order() -> None:
+    a, b = CPG(phase0=0.2), CPG(gait="walk", phase0=1.0)
+    want = b.peek(0.02)
+    replies = serve([CPGStep(a, 0.02, 4), CPGPeek(b, 0.02)])
+    assert replies[0] is None and replies[1].tobytes() == want.tobytes()
+    assert a.time == pytest.approx(0.02) and b.time == 0.0
+
+
+def _digest(env: gym.Env) -> str:
+    return hashlib.sha256(env.unwrapped.data.qpos.tobytes()).hexdigest()
+
+
+def _robots(env_id: str) -> list[gym.Env]:
+    """One robot per suite of :data:`SUITES`, each with its suite's env settings, test layout
+    0 and episode seed (the perturbations differ per robot)."""
+    envs = []
+    for name in SUITES:
+        suite = get_suite(name)
+        env = gym.make(env_id, **suite.env_kwargs)
+        env.reset(seed=suite.episode_seed(0, "test"), options={"layout": suite.layout(0, "test")})
+        envs.append(env.unwrapped)
+    return envs
+
+
+@pytest.mark.parametrize(
+    ("env_id", "steps"),
+    [("frog_env/FrogCrossFoothold-v0", 6), ("frog_env/FrogCrossAmplitude-v0", 60)],
+)
+def test_seven_robots_in_lockstep_are_seven_single_runs(env_id: str, steps: int) -> None:
+    """Seven robots on seven suites (payload, friction, weak motors, pushes, miscalibration:
+    different models and controller configs) stepped in lockstep with seeded actions: obs,
+    rewards, flags, infos' times and qpos bits equal those of the same envs stepped alone."""
+    together, alone = _robots(env_id), _robots(env_id)
+    rng = np.random.default_rng(5)
+    live = [True] * len(SUITES)
+    for _ in range(steps):
+        actions = rng.uniform(-0.3, 0.3, (len(SUITES), *together[0].action_space.shape))
+        actions = actions.astype(np.float32)
+        idx = [i for i in range(len(SUITES)) if live[i]]
+        got = run_together([together[i].step_requests(actions[i]) for i in idx])
+        for i, g in zip(idx, got, strict=True):
+            want = alone[i].step(actions[i])
+            assert g[0].tobytes() == want[0].tobytes(), SUITES[i]
+            assert g[1:4] == want[1:4], SUITES[i]
+            assert g[4]["time"] == want[4]["time"]
+            assert _digest(together[i]) == _digest(alone[i]), SUITES[i]
+            if g[2] or g[3]:
+                live[i] = False
+    assert any(live)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(1, 6),
+    st.integers(0, 2**32 - 1),
+    st.sampled_from(["affine", "linear", "cosine"]),
+)
+def test_joint_targets_of_a_batch_are_each_robots_alone(k: int, seed: int, profile: str) -> None:
+    """Rows of k robots (states now and ahead, amplitudes with and without eq. 8's u, stance
+    angles some None, extensions some zero, knee fade-ins) batched in one request set give
+    each robot's targets of the single-robot call with None for NaN and zero entries."""
+    rng = np.random.default_rng(seed)
+    amp_cfg, cfg = AmplitudeConfig(), JointTargetConfig(stance_profile=profile)
+    reqs, want = [], []
+    for _ in range(k):
+        phi = rng.uniform(0, 2 * np.pi, (2, 4))
+        states = np.stack([np.cos(phi), np.sin(phi)], axis=-1) * rng.uniform(0.9, 1.1, (2, 4, 1))
+        u = np.where(rng.random(4) < 0.5, rng.uniform(0, 0.1, 4), 0.0)
+        amps = Amplitudes(rng.uniform(0, 0.4, 4), rng.uniform(0, 0.4, 4), u)
+        stance = [None if rng.random() < 0.5 else rng.uniform(-0.3, 0.3, 4) for _ in range(2)]
+        extension = np.where(rng.random(4) < 0.5, 0.0, rng.uniform(0, 0.03, 4))
+        scale = float(rng.choice([1.0, rng.uniform(0, 1)]))
+        arr = np.array([np.full(4, np.nan) if a is None else a for a in stance])
+        reqs.append(JointTargets(states, amps, amp_cfg, cfg, scale, arr, extension))
+        ext = extension if extension.any() else None
+        want.append(
+            [
+                joint_targets(normalised(s), amps, amp_cfg, cfg, scale, a, ext)
+                for s, a in zip(states, stance, strict=True)
+            ]
+        )
+    for got, rows in zip(serve(reqs), want, strict=True):
+        assert got.shape == (2, 8)
+        for g, w in zip(got, rows, strict=True):
+            assert g.tobytes() == w.tobytes()
