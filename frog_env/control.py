@@ -26,6 +26,7 @@ This is the only controller stage that imports MuJoCo.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -52,6 +53,18 @@ class ControlConfig:
         check_fields(self)
 
 
+def _as_slice(dofs: NDArray[np.intp]) -> slice | NDArray[np.intp]:
+    """A leg's two dof indices as a slice if they are consecutive (a view, no copy: the
+    same numbers reach the same matrix products), else as they are."""
+    a, b = (int(d) for d in dofs)
+    return slice(a, b + 1) if b == a + 1 else dofs
+
+
+def _block(dofs: slice | NDArray[np.intp]) -> tuple[Any, ...]:
+    """The index of a leg's block of the joint-space inertia M."""
+    return (dofs, dofs) if isinstance(dofs, slice) else np.ix_(dofs, dofs)
+
+
 class InverseDynamics:
     """Stance and swing sub-models of each leg, evaluated on the live MuJoCo state."""
 
@@ -61,8 +74,8 @@ class InverseDynamics:
         self.trunk_mass = float(model.body_mass[ids.trunk])
         self._jac = np.zeros((3, model.nv))
         self._M = np.zeros((model.nv, model.nv))
-        self._dofs = [ids.joint_dof[2 * i : 2 * i + 2] for i in range(C.N_LEGS)]
-        self._blocks = [np.ix_(dofs, dofs) for dofs in self._dofs]  # each leg's block of M
+        self._dofs = [_as_slice(ids.joint_dof[2 * i : 2 * i + 2]) for i in range(C.N_LEGS)]
+        self._blocks = [_block(dofs) for dofs in self._dofs]  # each leg's block of M
 
     def torques(
         self, data: mujoco.MjData, qdd_des: FloatArray, stance: NDArray[np.bool_]

@@ -128,10 +128,15 @@ def _targets_together(reqs: list[JointTargets]) -> list[FloatArray]:
     if len(reqs) == 1:
         return [_targets(reqs[0])]
     rows = [len(r.states) for r in reqs]
+    m = rows[0]
+    same = all(k == m for k in rows)  # the actuation's requests: 2 rows (now, ahead) each
 
     def per_row(values: list[FloatArray]) -> FloatArray:
+        """One robot's value on each of its rows."""
+        if same:
+            return np.repeat(np.stack(values), m, axis=0)
         return np.concatenate(
-            [np.broadcast_to(v, (m, *np.shape(v))) for v, m in zip(values, rows, strict=True)]
+            [np.broadcast_to(v, (k, *np.shape(v))) for v, k in zip(values, rows, strict=True)]
         )
 
     amps = Amplitudes(
@@ -144,10 +149,12 @@ def _targets_together(reqs: list[JointTargets]) -> list[FloatArray]:
         amps,
         reqs[0].amp_cfg,
         reqs[0].cfg,
-        per_row([np.array([r.scale]) for r in reqs]),
+        per_row([np.array([r.scale]) for r in reqs]),  # (rows, 1): a fade-in per robot
         np.concatenate([r.stance_angle for r in reqs]),
         per_row([r.extension for r in reqs]),
     )
+    if same:
+        return list(q.reshape(len(reqs), m, q.shape[-1]))
     return np.split(q, np.cumsum(rows)[:-1])
 
 
