@@ -7,6 +7,7 @@ Usage (from the repo root)::
     python -m baselines.evaluate --policy runs/NAME/model.zip --suite dense --episodes 50
     python -m baselines.evaluate --policy scripted --layout a.json b.json --plot --video
     python -m baselines.evaluate ... --workers 8 --backend ray [--ray-address HOST:PORT]
+    python -m baselines.evaluate ... --robots 8   # 8 episodes per worker at once, lockstep
     python -m baselines.evaluate ... --resume results.json     # after a Ctrl-C
 
 Episode ``k < N`` of a suite runs layout ``index = seed + k`` of the split (see
@@ -26,7 +27,7 @@ Output JSON::
     {"policy": {"name", "spec", "env_id", "env_kwargs"},
      "config": {"suites": {name: suite}, "episodes", "seed", "split", "indices": {name: [..]},
                 "partial", "missing": {name: [..]}, "source_digest", "workers", "backend",
-                "wall_time", "ci_method", "versions", "source": {"commit", "modified"},
+                "robots", "wall_time", "ci_method", "versions", "source": {"commit", "modified"},
                 "command", "created"},
      "episodes": [{"suite", "split", "index", "seed", "layout", "outcome", "success", ...}],
      "summary": {suite: {"episodes", "success_rate": {"mean", "ci95", "n", "count"}, ...,
@@ -43,11 +44,12 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering for --video
 
 import argparse
+import copy
 import importlib.util
 import sys
 import textwrap
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
 from pathlib import Path
@@ -67,7 +69,7 @@ from baselines.results_io import (
     load_results,
     write_results,
 )
-from baselines.rollout import episode_indices, make_env, run_episode
+from baselines.rollout import episode_indices, make_env, run_episode, run_episodes
 from baselines.suites import SPLITS, Suite, get_suite, layout_files_suite, suite_names
 
 EXIT_INTERRUPTED: Final = 130
@@ -75,6 +77,8 @@ EXIT_INTERRUPTED: Final = 130
 EXIT_NOT_WRITTEN: Final = 1
 """Exit status when the results could not go to ``--out`` (conflict or failed write) or an
 episode failed (the finished ones written, partial)."""
+MAX_ROBOTS: Final = 64
+"""Most episodes a worker runs at once (``--robots``)."""
 IDENTITY_KEYS: Final = ("suites", "episodes", "seed", "split", "indices", "source_digest")
 """The ``config`` entries a resumed run must share with its partial file (with the policy)."""
 
@@ -99,7 +103,7 @@ def _worker_init(payload: Policy | str, name: str | None, trust_pickle: bool = F
     else:
         policy = payload
     _WORKER.clear()
-    _WORKER.update(policy=policy, envs={})
+    _WORKER.update(policy=policy, envs={}, robots={}, more=[], load=(payload, name, trust_pickle))
 
 
 def _worker_run(task: Task) -> dict[str, Any]:
@@ -112,9 +116,59 @@ def _worker_run(task: Task) -> dict[str, Any]:
     return run_episode(envs[suite], policy, suite, index, split)
 
 
+def _policies(k: int) -> list[Policy]:
+    """``k`` policy objects of the worker's policy, one per robot run in lockstep (a policy
+    may keep state over its episode): the first is the worker's, the others rebuilt from
+    its spec the same way (or copied, for a policy object run inline)."""
+    more: list[Policy] = _WORKER["more"]
+    payload, name, trust = _WORKER["load"]
+    while len(more) < k - 1:
+        if isinstance(payload, str):
+            more.append(load_policy(payload, name, trust_pickle=trust))
+        else:
+            more.append(copy.deepcopy(_WORKER["policy"]))
+    return [_WORKER["policy"], *more[: k - 1]]
+
+
+def _robot_envs(suite: Suite, k: int) -> list[gym.Env]:
+    """``k`` envs of ``suite`` for the worker's lockstep robots (built once per worker)."""
+    envs: list[gym.Env] = _WORKER["robots"].setdefault(suite, [])
+    while len(envs) < k:
+        envs.append(make_env(_WORKER["policy"], suite))
+    return envs[:k]
+
+
+def _worker_run_chunk(
+    chunk: list[Task], on_result: Callable[[int, dict[str, Any]], None] | None = None
+) -> list[dict[str, Any]]:
+    """Episodes of one suite and split run together in lockstep in a worker
+    (:func:`baselines.rollout.run_episodes`), each with the figures it gets alone."""
+    suite, _, split = chunk[0]
+    k = len(chunk)
+    return run_episodes(
+        _robot_envs(suite, k), _policies(k), suite, [i for _, i, _ in chunk], split, on_result
+    )
+
+
+def _chunks(tasks: Sequence[Task], todo: Sequence[int], robots: int) -> list[list[int]]:
+    """``todo`` (indices into ``tasks``) cut into runs of at most ``robots`` consecutive
+    episodes of one suite and split: what a worker runs in lockstep."""
+    out: list[list[int]] = []
+    for t in todo:
+        last = out[-1] if out else None
+        if last and len(last) < robots and tasks[last[0]][0::2] == tasks[t][0::2]:
+            last.append(t)
+        else:
+            out.append([t])
+    return out
+
+
 def _close_inline_worker() -> None:
     for env in _WORKER.get("envs", {}).values():
         env.close()
+    for envs in _WORKER.get("robots", {}).values():
+        for env in envs:
+            env.close()
     _WORKER.clear()
 
 
@@ -353,15 +407,21 @@ def run_plan(
     backend: str = "process",
     ray_address: str | None = None,
     progress: bool = True,
+    robots: int = 1,
 ) -> dict[str, Any]:
     """Run the plan's missing episodes; the results dict (see the module doc).
 
     With ``workers > 1`` (or the Ray backend) each worker rebuilds the policy from its spec
     (or unpickles it) and its own envs; results do not depend on ``workers`` or ``backend``.
+    ``robots > 1``: each worker runs up to that many episodes of a suite at once, in
+    lockstep (:func:`baselines.rollout.run_episodes`: the controller's CPG and joint-target
+    work batched), with the same figures per episode; a worker stopped by Ctrl-C or an
+    error loses the episodes it had in flight (inline, the finished ones are kept).
     Ctrl-C raises :class:`EvaluationInterrupted`, an episode's error
     :class:`EvaluationFailed`, both carrying the finished episodes.
     """
     _check_count("workers", workers, 1)
+    _check_count("robots", robots, 1)
     if backend not in cli.BACKENDS:
         raise ValueError(f"backend={backend!r} must be one of {cli.BACKENDS}")
     results: dict[int, dict[str, Any]] = dict(plan.done)
@@ -376,27 +436,36 @@ def run_plan(
     # of _WORKER of its own (so the initializer's policy would not be the one run sees).
     from baselines import evaluate as worker_module
 
-    episodes = map_unordered(
-        worker_module._worker_run,
-        [plan.tasks[i] for i in todo],
-        workers=workers,
-        backend=backend,
-        initializer=worker_module._worker_init,
-        initargs=(payload, plan.policy.name, plan.trust_pickle),
-        ray_address=ray_address,
-    )
-    try:
-        for k, episode in episodes:
-            results[todo[k]] = episode
-            bar.update()
-    except (KeyboardInterrupt, Exception) as err:
-        stopped = err
-    finally:
-        episodes.close()
-        if inline:
-            _close_inline_worker()
-        bar.close()
-    out = _results(plan, results, workers, backend, time.perf_counter() - started)
+    if robots > 1:
+        chunks = _chunks(plan.tasks, todo, robots)
+        stopped = _run_chunks(
+            plan, chunks, results, bar, inline, payload, workers, backend, ray_address
+        )
+    else:
+        episodes = map_unordered(
+            worker_module._worker_run,
+            [plan.tasks[i] for i in todo],
+            workers=workers,
+            backend=backend,
+            initializer=worker_module._worker_init,
+            initargs=(payload, plan.policy.name, plan.trust_pickle),
+            ray_address=ray_address,
+        )
+        try:
+            for k, episode in episodes:
+                results[todo[k]] = episode
+                bar.update()
+        except (KeyboardInterrupt, Exception) as err:
+            stopped = err
+        finally:
+            episodes.close()
+            if inline:
+                _close_inline_worker()
+            bar.close()
+        if isinstance(stopped, WorkerError):
+            suite, index, _ = plan.tasks[todo[stopped.index]]
+            stopped = _named(f"episode {suite.name}-{index}: {stopped}", stopped)
+    out = _results(plan, results, workers, backend, time.perf_counter() - started, robots)
     new = len(results) - len(plan.done)
     if isinstance(stopped, KeyboardInterrupt):
         raise EvaluationInterrupted(out, new) from None
@@ -405,16 +474,86 @@ def run_plan(
     return out
 
 
+class _EpisodeError(Exception):
+    """A worker's error, its message naming the episode(s) it was running."""
+
+
+def _named(message: str, err: BaseException) -> _EpisodeError:
+    named = _EpisodeError(message)
+    named.__cause__ = err
+    return named
+
+
+def _run_chunks(
+    plan: Plan,
+    chunks: list[list[int]],
+    results: dict[int, dict[str, Any]],
+    bar: _Progress,
+    inline: bool,
+    payload: Policy | str,
+    workers: int,
+    backend: str,
+    ray_address: str | None,
+) -> BaseException | None:
+    """Run ``chunks`` of episodes in lockstep into ``results``; what stopped them, if
+    anything (the finished episodes stay in ``results``)."""
+    from baselines import evaluate as worker_module
+
+    if inline:
+        worker_module._worker_init(payload, plan.policy.name, plan.trust_pickle)
+        try:
+            for chunk in chunks:
+
+                def done(k: int, episode: dict[str, Any], chunk: list[int] = chunk) -> None:
+                    results[chunk[k]] = episode
+                    bar.update()
+
+                worker_module._worker_run_chunk([plan.tasks[t] for t in chunk], done)
+        except (KeyboardInterrupt, Exception) as err:
+            return err
+        finally:
+            worker_module._close_inline_worker()
+            bar.close()
+        return None
+    episodes = map_unordered(
+        worker_module._worker_run_chunk,
+        [[plan.tasks[t] for t in chunk] for chunk in chunks],
+        workers=workers,
+        backend=backend,
+        initializer=worker_module._worker_init,
+        initargs=(payload, plan.policy.name, plan.trust_pickle),
+        ray_address=ray_address,
+    )
+    try:
+        for k, figures in episodes:
+            for t, episode in zip(chunks[k], figures, strict=True):
+                results[t] = episode
+                bar.update()
+    except (KeyboardInterrupt, Exception) as err:
+        if isinstance(err, WorkerError):
+            names = [f"{plan.tasks[t][0].name}-{plan.tasks[t][1]}" for t in chunks[err.index]]
+            return _named(f"one of episodes {', '.join(names)}: {err}", err)
+        return err
+    finally:
+        episodes.close()
+        bar.close()
+    return None
+
+
 def _failure_line(err: BaseException, plan: Plan, todo: Sequence[int]) -> str:
     """One line naming the episode that failed (when the pool says which) and the error."""
-    if isinstance(err, WorkerError):
-        suite, index, _ = plan.tasks[todo[err.index]]
-        return f"episode {suite.name}-{index}: {err}"
+    if isinstance(err, _EpisodeError):
+        return str(err)
     return f"{type(err).__name__}: {err}"
 
 
 def _results(
-    plan: Plan, done: Mapping[int, dict[str, Any]], workers: int, backend: str, wall: float
+    plan: Plan,
+    done: Mapping[int, dict[str, Any]],
+    workers: int,
+    backend: str,
+    wall: float,
+    robots: int = 1,
 ) -> dict[str, Any]:
     """The results dict of the finished episodes ``done`` (partial if some are missing)."""
     episodes_out = [done[i] for i in range(len(plan.tasks)) if i in done]
@@ -429,6 +568,7 @@ def _results(
             "source_digest": identity["source_digest"],
             "workers": workers,
             "backend": backend,
+            "robots": robots,
             "wall_time": wall,
             "ci_method": metrics.CI_METHOD,
             "versions": versions(),
@@ -459,13 +599,14 @@ def evaluate(
     max_time: float | None = None,
     resume: Mapping[str, Any] | None = None,
     trust_pickle: bool = False,
+    robots: int = 1,
 ) -> dict[str, Any]:
     """Run ``episodes`` episodes of every suite; the results dict (see the module doc).
 
     ``policy``: a :class:`Policy` or a spec for :func:`load_policy`. ``max_time`` (s,
     simulated) overrides every suite's episode time limit; ``resume`` is a partial results
     dict whose episodes are kept and ``trust_pickle`` lets a pickled SB3 model load
-    (:func:`plan_run`); workers and backend: :func:`run_plan`.
+    (:func:`plan_run`); workers, backend and robots: :func:`run_plan`.
     """
     plan = plan_run(
         policy,
@@ -479,7 +620,12 @@ def evaluate(
         trust_pickle=trust_pickle,
     )
     return run_plan(
-        plan, workers=workers, backend=backend, ray_address=ray_address, progress=progress
+        plan,
+        workers=workers,
+        backend=backend,
+        ray_address=ray_address,
+        progress=progress,
+        robots=robots,
     )
 
 
@@ -610,6 +756,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="test (held out, leaderboard), validation (training's evaluation) or train",
     )
     cli.add_run_flags(p)
+    p.add_argument(
+        "--robots",
+        type=cli.bounded_int(1, MAX_ROBOTS),
+        default=1,
+        metavar="K",
+        help="episodes each worker runs at once, in lockstep: the controller ids batch "
+        "their CPG and joint-target work across them (speed: docs/design.md); every "
+        "episode's figures are those of a run one at a time (default 1)",
+    )
     p.add_argument(
         "--out",
         type=cli.writable_file,
@@ -803,6 +958,7 @@ def _main(argv: Sequence[str] | None) -> int:
             backend=args.backend,
             ray_address=args.ray_address,
             progress=not args.no_progress,
+            robots=args.robots,
         )
     except (EvaluationInterrupted, EvaluationFailed) as stop:
         return _save_partial(stop, out, expect, len(plan.tasks))

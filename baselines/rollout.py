@@ -9,6 +9,7 @@ index, the policy's env kwargs merged under the suite's fixed ones, the figures 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -17,6 +18,7 @@ import frog_env  # noqa: F401  (registers the ids)
 from baselines import metrics
 from baselines.policies import Policy
 from baselines.suites import Suite
+from frog_env.lockstep import Steps, run_alone, run_queue
 
 SUITE_FIXED_KEYS = ("terrain", "perception", "perturbation", "terminate_on_violation")
 """Env settings a suite always fixes, whatever the policy's env_kwargs say."""
@@ -64,6 +66,54 @@ def run_episode(
     split: str = "test",
 ) -> dict[str, Any]:
     """One episode of ``suite`` (layout ``index`` of ``split``); its figures as a dict."""
+    return run_alone(episode_steps(env, policy, suite, index, split))
+
+
+def run_episodes(
+    envs: Sequence[gym.Env],
+    policies: Sequence[Policy],
+    suite: Suite,
+    indices: Sequence[int],
+    split: str = "test",
+    on_result: Callable[[int, dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """The episodes ``indices`` of ``suite``, ``len(envs)`` at a time in lockstep (robot
+    ``k`` runs in ``envs[k]`` with ``policies[k]``; :func:`frog_env.lockstep.run_queue`):
+    each episode's figures are those :func:`run_episode` gives it (``wall_time`` aside,
+    which counts the robots stepped beside it). ``on_result(k, figures)`` is called as
+    episode ``indices[k]`` ends."""
+    if len(envs) != len(policies) or not envs:
+        raise ValueError(f"{len(envs)} envs for {len(policies)} policies: one each, at least one")
+
+    def job(index: int) -> Callable[[int], Steps[dict[str, Any]]]:
+        return lambda k: episode_steps(envs[k], policies[k], suite, index, split)
+
+    return run_queue([job(i) for i in indices], len(envs), on_result)
+
+
+def _step(env: gym.Env, action: Any, elapsed: int) -> Steps[tuple[Any, ...]]:
+    """``env.step(action)`` as a generator of lockstep requests (:mod:`frog_env.lockstep`)
+    for the controller ids, whose step is ``step_requests``: ``gym.make``'s wrappers are
+    skipped and its TimeLimit counted here (``elapsed`` steps including this one); a plain
+    ``env.step`` for the other envs."""
+    inner = env.unwrapped
+    if not callable(getattr(inner, "step_requests", None)):
+        return env.step(action)
+    obs, reward, terminated, truncated, info = yield from inner.step_requests(action)
+    limit = None if env.spec is None else env.spec.max_episode_steps
+    if limit is not None and elapsed >= limit:
+        truncated = True
+    return obs, reward, terminated, truncated, info
+
+
+def episode_steps(
+    env: gym.Env,
+    policy: Policy,
+    suite: Suite,
+    index: int,
+    split: str = "test",
+) -> Steps[dict[str, Any]]:
+    """:func:`run_episode` as a generator of lockstep requests (see :func:`run_episodes`)."""
     layout = suite.layout(index, split)  # type: ignore[arg-type]
     seed = suite.episode_seed(index, split)  # type: ignore[arg-type]
     wall = time.perf_counter()
@@ -71,8 +121,10 @@ def run_episode(
     policy.reset(seed)
     infos: list[dict[str, Any]] = []
     truncated = False
+    elapsed = 0
     while True:
-        obs, _, terminated, truncated, info = env.step(policy.act(obs))
+        elapsed += 1
+        obs, _, terminated, truncated, info = yield from _step(env, policy.act(obs), elapsed)
         infos.append({k: info[k] for k in INFO_KEYS if k in info})
         if terminated or truncated:
             break

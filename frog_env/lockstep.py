@@ -22,7 +22,7 @@ same bits as stepping it alone.
 
 from __future__ import annotations
 
-from collections.abc import Generator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -189,4 +189,57 @@ def run_together(all_steps: Sequence[Steps[Any]]) -> list[Any]:
             except StopIteration as stop:
                 results[i] = stop.value
                 del pending[i]
+    return results
+
+
+def run_queue(
+    jobs: Sequence[Callable[[int], Steps[T]]],
+    slots: int,
+    on_result: Callable[[int, T], None] | None = None,
+) -> list[T]:
+    """Run ``jobs`` in lockstep, at most ``slots`` at a time; their return values in order.
+
+    Job ``j`` is called with the slot it runs in (0 .. slots - 1: e.g. which of ``slots``
+    envs it may use) and returns its generator; when a job ends, the next one takes its
+    slot, and ``on_result(j, value)`` is called at once (so a caller keeps what finished
+    if a later job raises). Each job sees exactly the replies it would get from
+    :func:`run_alone`."""
+    if isinstance(slots, bool) or not isinstance(slots, int) or slots < 1:
+        raise ValueError(f"slots={slots!r} must be an int >= 1")
+    results: list[Any] = [None] * len(jobs)
+    waiting = list(range(len(jobs)))[::-1]  # popped from the end: job 0 first
+    free = list(range(min(slots, len(jobs))))[::-1]
+    live: dict[int, tuple[int, Steps[T]]] = {}  # job -> (slot, generator)
+    pending: dict[int, Request] = {}
+
+    def finished(job: int, value: T) -> None:
+        results[job] = value
+        if on_result is not None:
+            on_result(job, value)
+
+    def start() -> None:
+        while free and waiting:
+            job, slot = waiting.pop(), free.pop()
+            steps = jobs[job](slot)
+            try:
+                pending[job] = next(steps)
+            except StopIteration as stop:
+                free.append(slot)
+                finished(job, stop.value)
+                continue
+            live[job] = (slot, steps)
+
+    start()
+    while pending:
+        order = list(pending)
+        replies = serve([pending[j] for j in order])
+        for job, reply in zip(order, replies, strict=True):
+            slot, steps = live[job]
+            try:
+                pending[job] = steps.send(reply)
+            except StopIteration as stop:
+                del pending[job], live[job]
+                free.append(slot)
+                finished(job, stop.value)
+        start()
     return results

@@ -922,3 +922,42 @@ def test_workers_die_with_a_killed_parent(tmp_path: Path) -> None:
             break
         time.sleep(0.1)
     assert _group_alive(proc.pid) == []
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_robots_in_lockstep_give_every_episode_the_figures_of_a_run_one_at_a_time(
+    tmp_path: Path, workers: int
+) -> None:
+    """--robots 2 over three episodes (two at once, the third taking the first free slot),
+    inline and in two workers: episode for episode the one-at-a-time run (wall time apart)."""
+    layouts = _three_layouts(tmp_path)
+    one, two = tmp_path / "one.json", tmp_path / "two.json"
+    assert main(_cli(layouts, one)) == 0
+    assert main(_cli(layouts, two, "--robots", "2", "--workers", str(workers))) == 0
+    a, b = load_results(one), load_results(two)
+    assert _episodes(a) == _episodes(b) and a["summary"] == b["summary"]
+    assert (a["config"]["robots"], b["config"]["robots"]) == (1, 2)
+
+
+def test_ctrl_c_in_lockstep_keeps_the_episodes_that_finished(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Inline, two robots, three episodes: Ctrl-C as the third starts (in a slot freed by
+    an episode that ended): the episodes that had ended are kept, the third is missing."""
+    import baselines.evaluate as ev
+    import baselines.rollout as rollout
+
+    real = rollout.episode_steps
+
+    def steps(env: Any, policy: Any, suite: Any, index: int, split: str = "test") -> Any:
+        if index == 2:
+            raise KeyboardInterrupt
+        return real(env, policy, suite, index, split)
+
+    monkeypatch.setattr(rollout, "episode_steps", steps)
+    part = tmp_path / "part.json"
+    assert main(_cli(_three_layouts(tmp_path), part, "--robots", "2")) == ev.EXIT_INTERRUPTED
+    partial = load_results(part)
+    kept = [e["index"] for e in partial["episodes"]]
+    assert kept and set(kept) <= {0, 1}  # the three corridors are alike: 0 and 1 end together
+    assert partial["config"]["missing"] == {"layouts": sorted({0, 1, 2} - set(kept))}

@@ -218,6 +218,8 @@ CASES: list[Case] = [
         lambda t: ["--workers", "100000"],
         r"argument --workers: '100000' must be in \[1, 1024\]",
     ),
+    ("robots zero", lambda t: ["--robots", "0"], r"argument --robots: '0' must be in \[1, 64\]"),
+    ("robots float", lambda t: ["--robots", "2.5"], r"argument --robots: '2\.5' is not an "),
     ("max time zero", lambda t: ["--max-time", "0"], r"argument --max-time: '0' must be in \(0, "),
     ("max time nan", lambda t: ["--max-time", "nan"], r"argument --max-time: 'nan' must be in "),
     ("max time inf", lambda t: ["--max-time", "inf"], r"argument --max-time: 'inf' must be in "),

@@ -17,7 +17,15 @@ from baselines.suites import get_suite
 from frog_env.amplitude import AmplitudeConfig, Amplitudes
 from frog_env.cpg import CPG, normalised
 from frog_env.joint_targets import JointTargetConfig, joint_targets
-from frog_env.lockstep import CPGPeek, CPGStep, JointTargets, run_alone, run_together, serve
+from frog_env.lockstep import (
+    CPGPeek,
+    CPGStep,
+    JointTargets,
+    run_alone,
+    run_queue,
+    run_together,
+    serve,
+)
 
 SUITES = ("dense", "payload", "slippery", "weak", "pushed", "miscalibrated", "robust")
 
@@ -130,3 +138,29 @@ def test_joint_targets_of_a_batch_are_each_robots_alone(k: int, seed: int, profi
         assert got.shape == (2, 8)
         for g, w in zip(got, rows, strict=True):
             assert g.tobytes() == w.tobytes()
+
+
+def test_run_queue_reuses_slots_and_returns_in_job_order() -> None:
+    """Seven jobs in two slots: each job's result is what it gets alone, in job order; a
+    slot holds one job at a time; on_result sees every job as it ends."""
+    specs = [(2, 1), (0, 1), (5, 2), (1, 1), (3, 3), (0, 1), (4, 1)]
+    alone = [run_alone(_counting(CPG(phase0=0.1 * j), n, p)) for j, (n, p) in enumerate(specs)]
+    busy: dict[int, int] = {}
+    ended: list[int] = []
+
+    def job(j: int) -> Any:
+        def start(slot: int) -> Generator[Any, Any, list[bytes]]:
+            assert slot in (0, 1) and slot not in busy
+            busy[slot] = j
+            out = yield from _counting(CPG(phase0=0.1 * j), *specs[j])
+            del busy[slot]
+            return out
+
+        return start
+
+    got = run_queue([job(j) for j in range(len(specs))], 2, lambda j, _: ended.append(j))
+    assert got == alone and sorted(ended) == list(range(len(specs)))
+    assert run_queue([], 3) == []
+    for bad in (0, True, 1.5):
+        with pytest.raises(ValueError, match=f"slots={bad!r} must be an int >= 1"):
+            run_queue([job(0)], bad)  # type: ignore[arg-type]
