@@ -141,6 +141,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--suites", nargs="+", default=None, help="suites (default: the config's)")
     cli.add_worker_flags(p, workers=None)
     p.add_argument(
+        "--robots",
+        type=cli.bounded_int(1, 64),
+        default=None,
+        metavar="K",
+        help="episodes each evaluation worker runs at once, in lockstep (same figures; "
+        "default: the config's, full 8)",
+    )
+    p.add_argument(
         "--train-workers",
         type=cli.bounded_int(1, cli.MAX_WORKERS),
         default=None,
@@ -237,7 +245,8 @@ def resolve_config(args: argparse.Namespace) -> Config:
     """The ``--config`` configuration with every flag given on the command line applied."""
     cfg = CONFIGS[args.config]
     changes: dict[str, Any] = {"backend": args.backend, "ray_address": args.ray_address}
-    names = ("episodes", "robust_episodes", "timesteps", "workers", "max_time", "checkpoint")
+    names = ("episodes", "robust_episodes", "timesteps", "workers", "robots", "max_time")
+    names = (*names, "checkpoint")
     for name in (*names, "train_workers"):
         if getattr(args, name) is not None:
             changes[name] = getattr(args, name)
@@ -299,6 +308,7 @@ def evaluate_entry(
             ray_address=cfg.ray_address,
             progress=progress,
             trust_pickle=trust_pickle,
+            robots=cfg.robots,
         )
         path = write_results(res, runs_dir / "eval" / f"{entry.name}__{label}.json")
         runs.append(res)
@@ -418,6 +428,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "checkpoint": cfg.checkpoint,
             "max_time": cfg.max_time,
             "workers": cfg.workers,
+            "robots": cfg.robots,
             "backend": cfg.backend,
             "train_workers": cfg.train_workers,
             "runs_dir": str(runs_dir),

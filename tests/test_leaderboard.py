@@ -3,6 +3,7 @@ board's files, training-run reuse, and a tiny run end to end."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -133,6 +134,13 @@ def test_entry_parsing_and_bad_entries(capsys: pytest.CaptureFixture[str]) -> No
     assert "builtin entry" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         lb.main(["--only", "nope"])
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        lb.main(["--robots", "0"])
+    assert "argument --robots: '0' must be in [1, 64]" in capsys.readouterr().err
+    assert lb.CONFIGS["full"].robots == 8 and lb.CONFIGS["small"].robots == 1
+    with pytest.raises(ValueError, match="robots=0 must be an int >= 1"):
+        dataclasses.replace(lb.CONFIGS["full"], robots=0)
 
 
 def _results_file(path: Path, success: dict[tuple[str, int], bool]) -> str:

@@ -125,6 +125,9 @@ class Config:
     timesteps: int | None = None
     """Training steps per run (None: train.ppo's per-env defaults)."""
     workers: int = 2
+    robots: int = 1
+    """Episodes each worker runs at once, in lockstep (``baselines.evaluate --robots``):
+    the same figures, the controller ids' CPG and joint-target work batched."""
     max_time: float | None = None
     """Simulated seconds per evaluation episode (None: the suite's)."""
     train_args: tuple[str, ...] = ()
@@ -141,7 +144,7 @@ class Config:
     machine one at a time is the right default; a Ray cluster can take more."""
 
     def __post_init__(self) -> None:
-        for name in ("episodes", "robust_episodes"):
+        for name in ("episodes", "robust_episodes", "robots"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name}={value!r} must be an int >= 1")
@@ -156,7 +159,7 @@ class Config:
 
 
 CONFIGS: Final[dict[str, Config]] = {
-    "full": Config(),
+    "full": Config(robots=8),
     "small": Config(
         suites=("flat", "sparse", "robust"),
         episodes=1,

@@ -188,7 +188,7 @@ def merged(
         wall_time_s=float(sum(b["config"]["wall_time_s"] for _, b, _ in pieces)),
         pieces=records,
     )
-    for key in ("runs_dir", "episode_store", "workers", "backend", "train_workers"):
+    for key in ("runs_dir", "episode_store", "workers", "robots", "backend", "train_workers"):
         cfg.pop(key, None)  # one per piece: in each piece's command
     ordered_runs = {name: runs[name] for name in order}
     board = rebuild({"config": cfg, "entries": {n: entries[n] for n in order}}, ordered_runs)

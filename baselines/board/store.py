@@ -227,6 +227,7 @@ def evaluate_stored(
     trust_pickle: bool,
     split: str = "test",
     run: Evaluate | None = None,
+    robots: int = 1,
 ) -> dict[str, Any]:
     """One policy's results on test episodes ``0..n-1`` of every suite, evaluating only the
     episodes the store lacks, in chunks (:func:`chunk_calls`: one worker pool per window
@@ -276,6 +277,7 @@ def evaluate_stored(
                 progress=progress,
                 max_time=max_time,
                 trust_pickle=trust_pickle,
+                robots=robots,
             )
         except (EvaluationInterrupted, EvaluationFailed) as stop:
             keep(stop.results)
