@@ -18,7 +18,7 @@ import frog_env  # noqa: F401  (registers the ids)
 from baselines import metrics
 from baselines.policies import Policy
 from baselines.suites import Suite
-from frog_env.lockstep import Steps, run_alone, run_queue
+from frog_env.lockstep import Steps, run_alone, run_queue, wrapped_step_requests
 
 SUITE_FIXED_KEYS = ("terrain", "perception", "perturbation", "terminate_on_violation")
 """Env settings a suite always fixes, whatever the policy's env_kwargs say."""
@@ -91,21 +91,6 @@ def run_episodes(
     return run_queue([job(i) for i in indices], len(envs), on_result)
 
 
-def _step(env: gym.Env, action: Any, elapsed: int) -> Steps[tuple[Any, ...]]:
-    """``env.step(action)`` as a generator of lockstep requests (:mod:`frog_env.lockstep`)
-    for the controller ids, whose step is ``step_requests``: ``gym.make``'s wrappers are
-    skipped and its TimeLimit counted here (``elapsed`` steps including this one); a plain
-    ``env.step`` for the other envs."""
-    inner = env.unwrapped
-    if not callable(getattr(inner, "step_requests", None)):
-        return env.step(action)
-    obs, reward, terminated, truncated, info = yield from inner.step_requests(action)
-    limit = None if env.spec is None else env.spec.max_episode_steps
-    if limit is not None and elapsed >= limit:
-        truncated = True
-    return obs, reward, terminated, truncated, info
-
-
 def episode_steps(
     env: gym.Env,
     policy: Policy,
@@ -121,10 +106,9 @@ def episode_steps(
     policy.reset(seed)
     infos: list[dict[str, Any]] = []
     truncated = False
-    elapsed = 0
     while True:
-        elapsed += 1
-        obs, _, terminated, truncated, info = yield from _step(env, policy.act(obs), elapsed)
+        step = wrapped_step_requests(env, policy.act(obs))
+        obs, _, terminated, truncated, info = yield from step
         infos.append({k: info[k] for k in INFO_KEYS if k in info})
         if terminated or truncated:
             break

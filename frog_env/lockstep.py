@@ -243,3 +243,38 @@ def run_queue(
                 finished(job, stop.value)
         start()
     return results
+
+
+class _Replay:
+    """Stands in, for one step, for the env below a wrapper: its ``step`` returns the
+    result the env's ``step_requests`` computed in lockstep; anything else is the env's."""
+
+    def __init__(self, env: Any, result: Any) -> None:
+        self._env, self._result = env, result
+
+    def step(self, action: Any) -> Any:
+        return self._result
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._env, name)
+
+
+def wrapped_step_requests(env: Any, action: Any) -> Steps[Any]:
+    """``env.step(action)`` as lockstep requests, ``env`` a wrapper chain (``gym.make``'s
+    TimeLimit and checkers, SB3's Monitor, ...) over an env with ``step_requests``: the
+    innermost such env steps in lockstep, and its result then goes up through the
+    wrappers' own ``step`` logic unchanged. A chain without one is a plain ``env.step``."""
+    parent, inner = None, env
+    while not callable(getattr(inner, "step_requests", None)):
+        below = getattr(inner, "env", None)
+        if below is None:
+            return env.step(action)
+        parent, inner = inner, below
+    result = yield from inner.step_requests(action)
+    if parent is None:
+        return result
+    parent.env = _Replay(inner, result)
+    try:
+        return env.step(action)
+    finally:
+        parent.env = inner

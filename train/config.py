@@ -108,6 +108,7 @@ class Args(RunArgs):
     eval_suites: tuple[str, ...] = shared("eval_suites")
     goal_x: float | None = shared("goal_x")
     n_envs: int = shared("n_envs")
+    lockstep: int = shared("lockstep")
     n_steps: int | None = field(default=None, metadata=_flag("PPO rollout length per env", PER_ENV))
     batch_size: int | None = field(default=None, metadata=_flag("PPO minibatch size", PER_ENV))
     n_epochs: int = field(default=10, metadata=_flag("PPO epochs per update"))
@@ -144,7 +145,9 @@ class Args(RunArgs):
         return int(self.n_steps) * self.n_envs  # type: ignore[arg-type]
 
 
-POSITIVE_INTS: Final = ("timesteps", "n_envs", "n_steps", "batch_size", "n_epochs", "eval_episodes")
+POSITIVE_INTS: Final = (
+    "timesteps", "n_envs", "lockstep", "n_steps", "batch_size", "n_epochs", "eval_episodes",
+)  # fmt: skip
 """Fields that must be >= 1 once resolved."""
 RULES: Final[tuple[Rule, ...]] = (
     *(at_least(name, 1) for name in POSITIVE_INTS),

@@ -21,6 +21,7 @@ import numpy as np
 from baselines import metrics
 from baselines.rollout import SUITE_FIXED_KEYS
 from baselines.suites import Suite, get_suite
+from frog_env.lockstep import Steps, run_alone, wrapped_step_requests
 
 MODES: Final = ("random", "cycle")
 """How :class:`SuiteMixture` picks episodes: random draws (training) or a fixed cycle
@@ -119,7 +120,13 @@ class SuiteMixture(gym.Env):
         )
 
     def step(self, action: Any):
-        obs, reward, terminated, truncated, info = self.envs[self._active].step(action)
+        return run_alone(self.step_requests(action))
+
+    def step_requests(self, action: Any) -> Steps[tuple[Any, ...]]:
+        """:meth:`step` as a generator of lockstep requests (:mod:`frog_env.lockstep`), for
+        :class:`train.vec_lockstep.LockstepSubprocVecEnv`."""
+        result = yield from wrapped_step_requests(self.envs[self._active], action)
+        obs, reward, terminated, truncated, info = result
         f = self._flags
         f["violations"] = int(info.get("violations", f["violations"]))
         f["fell"] |= bool(info.get("fell", False))

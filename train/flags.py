@@ -65,6 +65,11 @@ SHARED: Final[dict[str, FlagSpec]] = {
         None, "goal line (m) of generated training/validation layouts", "the suite's, 8"
     ),
     "n_envs": FlagSpec(2, "parallel envs (SubprocVecEnv if > 1)"),
+    "lockstep": FlagSpec(
+        1,
+        "envs per env process, stepped in lockstep with their CPG and joint-target work "
+        "batched (train.vec_lockstep; n_envs / lockstep processes); 1: one env per process",
+    ),
     "learning_rate": FlagSpec(None, "Adam learning rate", PER_ENV),
     "gamma": FlagSpec(0.98, "discount"),
     "net_arch": FlagSpec((64, 64), "hidden layers of the policy and value nets"),

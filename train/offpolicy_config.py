@@ -131,6 +131,7 @@ class OffPolicyArgs(RunArgs):
     eval_suites: tuple[str, ...] = shared("eval_suites")
     goal_x: float | None = shared("goal_x")
     n_envs: int = shared("n_envs")
+    lockstep: int = shared("lockstep")
     learning_rate: float | None = shared("learning_rate")
     batch_size: int | None = field(
         default=None, metadata=flag("minibatch size of a gradient step", PER_ENV)
@@ -263,7 +264,7 @@ def target_entropy_ok(text: str) -> bool:
 RULES: Final[tuple[Rule, ...]] = (
     *(
         at_least(name, 1)
-        for name in ("timesteps", "n_envs", "batch_size", "buffer_size", "train_freq")
+        for name in ("timesteps", "n_envs", "lockstep", "batch_size", "buffer_size", "train_freq")
     ),
     at_least("eval_episodes", 1),
     at_least("learning_starts", 0),

@@ -66,9 +66,10 @@ def start_run(args: Any, algo: str, argv: list[str] | None) -> Run:
 
 def make_vec_envs(run: Run) -> tuple[Any, Any]:
     """(training vec env, validation vec env): ``n_envs`` training mixtures of the train
-    split (SubprocVecEnv if more than one) and one validation env cycling through the
-    validation split; both in VecNormalize when ``normalize`` (the validation one frozen,
-    its statistics copied from training before each evaluation)."""
+    split (SubprocVecEnv if more than one; with ``lockstep`` > 1 that many per process in
+    lockstep, :mod:`train.vec_lockstep`) and one validation env cycling
+    through the validation split; both in VecNormalize when ``normalize`` (the validation
+    one frozen, its statistics copied from training before each evaluation)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     args = run.args
@@ -77,7 +78,13 @@ def make_vec_envs(run: Run) -> tuple[Any, Any]:
         make_env(args.env, extra, run.train_suites, "train", "random", r)
         for r in range(args.n_envs)
     ]
-    venv: Any = SubprocVecEnv(thunks) if args.n_envs > 1 else DummyVecEnv(thunks)
+    venv: Any
+    if args.lockstep > 1:
+        from train.vec_lockstep import LockstepSubprocVecEnv
+
+        venv = LockstepSubprocVecEnv(thunks, per_process=args.lockstep)
+    else:
+        venv = SubprocVecEnv(thunks) if args.n_envs > 1 else DummyVecEnv(thunks)
     eval_env: Any = DummyVecEnv([make_env(args.env, extra, run.eval_suites, "validation", "cycle")])
     if args.normalize:
         venv = VecNormalize(venv, gamma=args.gamma)
