@@ -14,7 +14,9 @@ count; PPO's torch runs on one thread, as in ``train/ppo.py``):
 * ``ant``: ``env.step`` of Gymnasium's ``Ant-v5`` with uniform random actions;
 * ``ppo``: SB3 PPO ``learn()`` on a ``DummyVecEnv`` of two foothold envs (dense suite's
   settings, generated layouts), rollout collection, resets and updates together: samples
-  (env steps, one gait period each) and simulated seconds per CPU second.
+  (env steps, one gait period each) and simulated seconds per CPU second;
+* ``ppo_vector``: the same on the native vector env of eight robots in lockstep
+  (``train.vec_sb3``), with the same samples per rollout.
 
 Each measurement gets ``--seconds`` of CPU time in all, ``--seconds / --rounds`` per round
 (at least one unit of work per round); its figure is the best (least disturbed) round, the
@@ -54,6 +56,8 @@ ROBOTS: Final = 32
 PPO_ENVS: Final = 2
 PPO_N_STEPS: Final = 32
 """PPO rollout length per env: one rollout is ``PPO_N_STEPS * PPO_ENVS`` samples."""
+PPO_VECTOR_ENVS: Final = 8
+"""Robots of the vector-env PPO figure (``n_steps`` scaled to the same rollout)."""
 N_MODE: Final = "lockstep"
 """How the N-robot figure is made: the native vector env, robots in lockstep."""
 N_MODE_NOTE: Final = (
@@ -190,31 +194,77 @@ class SimClock(gym.Wrapper):
         return result
 
 
-class PPORun:
-    """SB3 PPO on a DummyVecEnv of foothold envs; ``round`` runs ``learn()`` calls."""
+def vec_sim_clock(venv: Any, robots: Sequence[gym.Env]) -> Any:
+    """``venv`` (an SB3 vec env) in a wrapper whose ``simulated`` adds up the simulated
+    seconds its robots' steps advance (a robot that ended in a step counts up to its end,
+    its reset is not a step). Built here because SB3 is an optional extra."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
 
-    def __init__(self, suite: Suite, steps: int, seed: int = 0) -> None:
+    class VecSimClock(VecEnvWrapper):
+        def __init__(self) -> None:
+            super().__init__(venv)
+            self.simulated = 0.0
+            self._before: list[float] = []
+
+        def reset(self) -> Any:
+            return self.venv.reset()
+
+        def step_async(self, actions: Any) -> None:
+            self._before = [float(r.data.time) for r in robots]
+            self.venv.step_async(actions)
+
+        def step_wait(self) -> Any:
+            obs, rewards, dones, infos = self.venv.step_wait()
+            for i, robot in enumerate(robots):
+                end = float(infos[i]["time"]) if dones[i] else float(robot.data.time)
+                self.simulated += end - self._before[i]
+            return obs, rewards, dones, infos
+
+    return VecSimClock()
+
+
+class PPORun:
+    """SB3 PPO on foothold envs; ``round`` runs ``learn()`` calls. ``vector=False``: a
+    DummyVecEnv of :data:`PPO_ENVS` single envs; True: the native vector env of
+    :data:`PPO_VECTOR_ENVS` robots in lockstep (``train.vec_sb3.make_sb3_vec_env``), with
+    the same samples per rollout."""
+
+    def __init__(self, suite: Suite, steps: int, seed: int = 0, vector: bool = False) -> None:
         import torch
         from stable_baselines3 import PPO
         from stable_baselines3.common.vec_env import DummyVecEnv
 
         torch.set_num_threads(1)
         policy = ScriptedPolicy()
-        self.clocks = [SimClock(make_env(policy, suite)) for _ in range(PPO_ENVS)]
-        self.venv = DummyVecEnv([self._thunk(c) for c in self.clocks])
+        n_envs = PPO_VECTOR_ENVS if vector else PPO_ENVS
+        if vector:
+            from train.vec_sb3 import make_sb3_vec_env
+
+            inner = make_sb3_vec_env(policy.env_id, n_envs, **env_kwargs_for(policy, suite))
+            robots = [inner.venv.robot(i) for i in range(n_envs)]
+            self.venv: Any = vec_sim_clock(inner, robots)
+            self.clock: Any = self.venv
+        else:
+            self.clocks = [SimClock(make_env(policy, suite)) for _ in range(n_envs)]
+            self.venv = DummyVecEnv([self._thunk(c) for c in self.clocks])
+            self.clock = self
         self.venv.seed(seed)
-        self.steps = steps
-        n_steps = min(PPO_N_STEPS, max(1, steps // PPO_ENVS))
+        self.steps, self.n_envs, self.vector = steps, n_envs, vector
+        n_steps = min(PPO_N_STEPS * PPO_ENVS // n_envs, max(1, steps // n_envs))
         self.model = PPO(
             "MlpPolicy",
             self.venv,
             n_steps=n_steps,
-            batch_size=min(64, n_steps * PPO_ENVS),
+            batch_size=min(64, n_steps * n_envs),
             seed=seed,
             device="cpu",
             verbose=0,
         )
         self.samples = Rounds()
+
+    @property
+    def simulated(self) -> float:
+        return sum(c.simulated for c in self.clocks)
 
     @staticmethod
     def _thunk(env: gym.Env) -> Callable[[], gym.Env]:
@@ -225,11 +275,11 @@ class PPORun:
         self.model.learn(total_timesteps=1, reset_num_timesteps=True)
 
     def _learn(self) -> tuple[int, float, float, float]:
-        sim0 = sum(c.simulated for c in self.clocks)
+        sim0 = self.clock.simulated
         t0 = {k: c() for k, c in CLOCKS.items()}
         self.model.learn(total_timesteps=self.steps, reset_num_timesteps=True)
         elapsed = {k: c() - t0[k] for k, c in CLOCKS.items()}
-        sim = sum(c.simulated for c in self.clocks) - sim0
+        sim = self.clock.simulated - sim0
         return int(self.model.num_timesteps), sim, elapsed["cpu"], elapsed["wall"]
 
     def round(self, budget: float, out: Rounds) -> None:
@@ -263,27 +313,34 @@ def measure(
     ant.reset(seed=0)
     ant.action_space.seed(0)
     ppo = PPORun(suite, ppo_steps)
+    ppo_vec = PPORun(suite, ppo_steps, vector=True)
     # Warm-up: first-call costs and caches of every path.
     one.round(0.0, Rounds())
     many.round(0.0, Rounds())
     _ant_round(ant, 0.0, Rounds())
     ppo.warm_up()
-    res = {k: Rounds() for k in ("n1", "n", "ant", "ppo")}
+    ppo_vec.warm_up()
+    res = {k: Rounds() for k in ("n1", "n", "ant", "ppo", "ppo_vec")}
     for _ in range(rounds):
         one.round(budget, res["n1"])
         many.round(budget, res["n"])
         _ant_round(ant, budget, res["ant"])
         ppo.round(budget, res["ppo"])
+        ppo_vec.round(budget, res["ppo_vec"])
     n1 = res["n1"].summary("robot_sim_s")
     nn = res["n"].summary("robot_sim_s")
     ant_fig = res["ant"].summary("sim_s")
     sim_fig, sample_fig = res["ppo"].summary("sim_s"), ppo.samples.summary("samples")
     rounds_fig = {"samples": sample_fig.pop("rounds")["samples"], **sim_fig.pop("rounds")}
     ppo_fig = {**sample_fig, **sim_fig, "rounds": rounds_fig}
+    vec_sim, vec_samples = res["ppo_vec"].summary("sim_s"), ppo_vec.samples.summary("samples")
+    vec_rounds = {"samples": vec_samples.pop("rounds")["samples"], **vec_sim.pop("rounds")}
+    ppo_vec_fig = {**vec_samples, **vec_sim, "rounds": vec_rounds}
     rate_n1, rate_n = n1["robot_sim_s_per_cpu_s"], nn["robot_sim_s_per_cpu_s"]
     for r in (one, many):
         r.close()
     ppo.close()
+    ppo_vec.close()
     ant_dt = float(ant.unwrapped.dt)
     ant.close()
     return {
@@ -319,6 +376,16 @@ def measure(
             "learn_timesteps": ppo_steps,
             "torch_threads": 1,
             **ppo_fig,
+        },
+        "ppo_vector": {
+            "env_id": one.policy.env_id,
+            "suite_settings": suite.name,
+            "vec_env": "train.vec_sb3.make_sb3_vec_env (native vector env, robots in lockstep)",
+            "n_envs": PPO_VECTOR_ENVS,
+            "n_steps": ppo_vec.model.n_steps,
+            "learn_timesteps": ppo_steps,
+            "torch_threads": 1,
+            **ppo_vec_fig,
         },
         "clock": "process CPU time, best round (medians and wall-clock rates beside)",
         "seconds": seconds,
@@ -365,7 +432,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"robot-s per CPU s ({s['batch']['mode']})\n"
         f"Ant-v5            x{res['ant']['sim_s_per_cpu_s']:8.1f} sim s per CPU s\n"
         f"PPO               {res['ppo']['samples_per_cpu_s']:9.1f} samples per CPU s, "
-        f"x{res['ppo']['sim_s_per_cpu_s']:.1f} sim s per CPU s\n"
+        f"x{res['ppo']['sim_s_per_cpu_s']:.1f} sim s per CPU s (DummyVecEnv of {PPO_ENVS})\n"
+        f"PPO vector env    {res['ppo_vector']['samples_per_cpu_s']:9.1f} samples per CPU s, "
+        f"x{res['ppo_vector']['sim_s_per_cpu_s']:.1f} sim s per CPU s "
+        f"({PPO_VECTOR_ENVS} robots in lockstep)\n"
         f"scripted_rtf_over_ant {res['scripted_rtf_over_ant']:.4f}   "
         f"batch_speedup {res['batch_speedup']:.3f}"
     )

@@ -27,6 +27,9 @@ def test_main_writes_every_figure_and_says_how_n_robots_are_run(tmp_path, capsys
     ppo = res["ppo"]
     assert ppo["samples_per_cpu_s"] > 0 and ppo["sim_s_per_cpu_s"] > 0
     assert ppo["rounds"]["samples"] == [4.0] and len(ppo["rounds"]["sim_s"]) == 1
+    vec = res["ppo_vector"]
+    assert vec["samples_per_cpu_s"] > 0 and vec["sim_s_per_cpu_s"] > 0 and vec["n_envs"] == 8
+    assert vec["rounds"]["samples"] == [8.0]  # one rollout of 8 robots: at least 4 samples
     assert {"machine", "versions", "source"} <= set(res)
     assert "wrote" in capsys.readouterr().out
 
