@@ -166,8 +166,10 @@ def derivative(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig) -> FloatArray
 @dataclass(frozen=True, eq=False)
 class _Coupling:
     """The parts of eqs 1-2 that depend only on theta_ij and K, computed once per step
-    instead of in every RK4 stage: ``rot_x[k, i, j]`` and ``rot_y[k, i, j]`` hold row ``k``
-    of R(theta_ij) (k = 0: x, k = 1: y), ``gain`` K_ij (zero on the diagonal)."""
+    instead of in every RK4 stage, laid out so that one product and one sum over ``j`` give
+    the coupling of every (leg, equation): row ``2 i + k`` of ``rot_x`` and ``rot_y`` holds
+    row ``k`` of R(theta_ij) over ``j`` (k = 0: the x equation, 1: y), of ``gain`` K_ij
+    (zero on the diagonal)."""
 
     rot_x: FloatArray
     rot_y: FloatArray
@@ -177,7 +179,12 @@ class _Coupling:
     def of(cls, theta: ArrayLike, cfg: CPGConfig, n: int = N_LEGS) -> _Coupling:
         th = np.asarray(theta, dtype=np.float64)
         cos, sin = np.cos(th), np.sin(th)
-        return cls(np.stack([cos, sin]), np.stack([-sin, cos]), cfg.coupling * (1.0 - np.eye(n)))
+
+        def rows(k0: FloatArray, k1: FloatArray) -> FloatArray:
+            return np.stack([k0, k1], axis=1).reshape(2 * n, n)  # [2 i + k, j]
+
+        gain = cfg.coupling * (1.0 - np.eye(n))
+        return cls(rows(cos, sin), rows(-sin, cos), rows(gain, gain))
 
 
 _SWAP_SIGN = np.array([-1.0, 1.0])
@@ -191,17 +198,14 @@ def _derivative(s: FloatArray, c: _Coupling, cfg: CPGConfig) -> FloatArray:
     Both equations at once; every element is computed with the same floating-point
     operations as writing eqs 1 and 2 out separately for one CPG (negation is exact), so a
     CPG's result does not depend on the batch it is in."""
-    x, y = s[..., 0], s[..., 1]
+    x, y = s[:, :, 0], s[:, :, 1]
     growth = cfg.alpha * (cfg.mu - (x * x + y * y))  # eqs 1-3: alpha (mu - r^2)
     omega = frequency(y, cfg)  # eq 4
     # sum_j K_ij R(theta_ij) (x_j, y_j): rows cos x_j - sin y_j and sin x_j + cos y_j
-    couple = (c.gain * (c.rot_x * x[:, None, None, :] + c.rot_y * y[:, None, None, :])).sum(axis=3)
+    terms = c.gain * (c.rot_x * x[:, None, :] + c.rot_y * y[:, None, :])
+    couple = terms.sum(axis=2).reshape(s.shape)
     # eq 1: alpha (mu - r^2) x - omega y + coupling; eq 2: ... y + omega x + coupling
-    return (
-        growth[..., None] * s
-        + omega[..., None] * s[..., ::-1] * _SWAP_SIGN
-        + couple.transpose(0, 2, 1)
-    )
+    return growth[:, :, None] * s + omega[:, :, None] * s[:, :, ::-1] * _SWAP_SIGN + couple
 
 
 def rk4_step(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig, dt: float) -> FloatArray:
@@ -308,8 +312,17 @@ def crossings(before: ArrayLike, after: ArrayLike) -> tuple[BoolArray, BoolArray
     """
     b = np.asarray(before, dtype=np.float64)
     a = np.asarray(after, dtype=np.float64)
-    stance = (b[..., 1] < 0.0) & (a[..., 1] >= 0.0) & (a[..., 0] > 0.0)
-    swing = (b[..., 1] > 0.0) & (a[..., 1] <= 0.0) & (a[..., 0] < 0.0)
+    if b.ndim == 2:
+        stance, swing = _crossings(b[None], a[None])
+        return stance[0], swing[0]
+    return _crossings(b, a)
+
+
+def _crossings(b: FloatArray, a: FloatArray) -> tuple[BoolArray, BoolArray]:
+    """:func:`crossings` of (k, 4, 2) batches."""
+    yb, ya, xa = b[:, :, 1], a[:, :, 1], a[:, :, 0]
+    stance = (yb < 0.0) & (ya >= 0.0) & (xa > 0.0)
+    swing = (yb > 0.0) & (ya <= 0.0) & (xa < 0.0)
     return stance, swing
 
 
@@ -416,9 +429,14 @@ def step_together(cpgs: Sequence[CPG], dt: float, substeps: int = 1) -> None:
         first = cpgs[members[0]]
         coupling, cfg = first._coupling(), first.cfg
         s = _stacked(cpgs, members)
-        rate = np.stack([cpgs[i].phase_rate for i in members])
-        rotating = np.any(rate != 0.0, axis=1)
-        every, some = bool(rotating.all()), bool(rotating.any())
+        if len(members) == 1:
+            rate = np.asarray(first.phase_rate, dtype=np.float64)[None]
+        else:
+            rate = np.stack([cpgs[i].phase_rate for i in members])
+        rotating = rate != 0.0
+        some = bool(rotating.any())
+        rotating = rotating.any(axis=1) if some else rotating[:, 0]
+        every = some and bool(rotating.all())
         stance = np.zeros(s.shape[:2], dtype=bool)
         swing = np.zeros(s.shape[:2], dtype=bool)
         for _ in range(substeps):
@@ -427,7 +445,7 @@ def step_together(cpgs: Sequence[CPG], dt: float, substeps: int = 1) -> None:
                 new = rotate(new, rate * h)
             elif some:
                 new[rotating] = rotate(new[rotating], rate[rotating] * h)
-            st, sw = crossings(s, new)
+            st, sw = _crossings(s, new)
             stance |= st
             swing |= sw
             s = new

@@ -1,4 +1,4 @@
-"""Robots in lockstep: the CPG work of a control step, served for one robot or a batch.
+"""Robots in lockstep: the array work of a control step, served for one robot or a batch.
 
 A control step asks the array stages for three things: integrate the oscillators over the
 step (:class:`CPGStep`, in the controller's ``advance``), look one step ahead for the
@@ -12,8 +12,12 @@ changes: between two requests each robot runs its own Python code, in its own or
   ``env.step`` does).
 * :func:`run_together` serves N generators: each round it collects the pending request
   of every robot and answers them with one batched call per kind
-  (:func:`frog_env.cpg.step_together`, :func:`frog_env.cpg.peek_together`), so the numpy
-  calls of eqs 1-5 are paid once per round instead of once per robot.
+  (:func:`frog_env.cpg.step_together`, :func:`frog_env.cpg.peek_together`,
+  :func:`frog_env.joint_targets.joint_targets` over stacked rows), so the numpy calls of
+  eqs 1-5 are paid once per round instead of once per robot. :func:`run_queue` does the
+  same for a queue of jobs (whole episodes) in a fixed number of slots.
+* :func:`wrapped_step_requests` steps the innermost env of a wrapper chain in lockstep and
+  replays its result through the wrappers' own ``step``.
 
 The CPG and the joint targets were about 55 % of a scripted control step's CPU time
 (docs/design.md, section 2); the batched kernels are elementwise, so every robot gets the

@@ -25,6 +25,7 @@ from frog_env.lockstep import (
     run_queue,
     run_together,
     serve,
+    wrapped_step_requests,
 )
 
 SUITES = ("dense", "payload", "slippery", "weak", "pushed", "miscalibrated", "robust")
@@ -164,3 +165,24 @@ def test_run_queue_reuses_slots_and_returns_in_job_order() -> None:
     for bad in (0, True, 1.5):
         with pytest.raises(ValueError, match=f"slots={bad!r} must be an int >= 1"):
             run_queue([job(0)], bad)  # type: ignore[arg-type]
+
+
+def test_wrapped_steps_run_the_wrappers_own_step_logic() -> None:
+    """Through gym.make's wrappers (TimeLimit of 3 steps here, the checkers) the lockstep
+    step is env.step bit for bit: the TimeLimit truncates the third step, and the inner env
+    is back in its wrapper afterwards. An env without step_requests is a plain env.step."""
+    a = gym.make("frog_env/FrogCrossFoothold-v0", max_episode_steps=3)
+    b = gym.make("frog_env/FrogCrossFoothold-v0", max_episode_steps=3)
+    for env in (a, b):
+        env.reset(seed=3)
+    inner = a.unwrapped
+    zero = np.zeros(4, np.float32)
+    for k in range(3):
+        got, want = run_alone(wrapped_step_requests(a, zero)), b.step(zero)
+        assert got[0].tobytes() == want[0].tobytes() and got[1:4] == want[1:4]
+        assert got[3] is (k == 2)
+    assert a.unwrapped is inner and _digest(a) == _digest(b)
+    plain = gym.make("frog_env/FrogCross-v0")
+    plain.reset(seed=0)
+    out = run_alone(wrapped_step_requests(plain, np.zeros(8, np.float32)))
+    assert len(out) == 5 and out[0].shape == plain.observation_space.shape
