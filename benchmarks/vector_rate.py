@@ -9,12 +9,11 @@ settings, robot i on dense test layout i with its episode seed) for ``--periods`
 * ``loop``: N ``gym.make`` envs, each stepped in a Python loop (reset when it ends).
 
 and reports process CPU time (``time.process_time``: other processes on a shared machine do
-not count) per simulated robot-second, and its inverse, for each. The vector env still holds
-N single envs and loops over them (:class:`frog_env.vector.SingleEnvLoop`), so expect no
-speedup: ``vector_over_loop`` (its CPU per simulated second over the loop's) near 1, a bit
-above for packing the info arrays. It is the yardstick the batched pipeline will be measured
-against (``docs/design.md``, section 6). Rounds alternate the two ways; each figure is the
-best (least disturbed) round. Usage::
+not count) per simulated robot-second, and its inverse, for each. The vector env steps its
+robots in lockstep with their CPG and joint-target work batched
+(:class:`frog_env.vector.LockstepEnvs`), so ``vector_over_loop`` (its CPU per simulated
+second over the loop's) is near 1 at N = 1 and falls with N (``docs/design.md``, section
+7). Rounds alternate the two ways; each figure is the best (least disturbed) round. Usage::
 
     python -m benchmarks.vector_rate [--n 1 8] [--periods 20] [--rounds 2] [--json OUT]
 """
@@ -37,7 +36,10 @@ from baselines.suites import DENSE
 
 ENV_ID: Final = "frog_env/FrogCrossFoothold-v0"
 WAYS: Final = ("vector", "loop")
-NOTE: Final = "the vector env loops over N single envs (no batched pipeline yet): no speedup"
+NOTE: Final = (
+    "the vector env steps its robots in lockstep, their CPG and joint-target work batched "
+    "(frog_env.lockstep); the loop steps N single envs one after the other"
+)
 
 
 def _start(n: int) -> tuple[list[Any], list[int]]:

@@ -2,10 +2,12 @@
 
 ``gym.make_vec("frog_env/FrogCrossFoothold-v0", num_envs=N,
 vectorization_mode="vector_entry_point", **env_kwargs)`` (and the same for
-``FrogCross-v0`` and ``FrogCrossAmplitude-v0``) returns a :class:`FrogVectorEnv`. Today its
-robots are N single envs stepped one after another (:class:`SingleEnvLoop`); the batched
-controller (issue 24, section 1) replaces that loop behind the same :class:`RobotBatch`
-calls, so no caller of the vector env changes (``docs/design.md``, section 6).
+``FrogCross-v0`` and ``FrogCrossAmplitude-v0``) returns a :class:`FrogVectorEnv`. Its
+robots are N single envs behind the :class:`RobotBatch` calls: for the two controller ids
+they step in lockstep with their CPG and joint-target work batched
+(:class:`LockstepEnvs`, :mod:`frog_env.lockstep`), for ``FrogCross-v0`` one after another
+(:class:`SingleEnvLoop`); each robot is its single env bit for bit (``docs/design.md``,
+sections 6 and 7).
 """
 
 from __future__ import annotations
