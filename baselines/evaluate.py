@@ -442,14 +442,13 @@ def run_plan(
             plan, chunks, results, bar, inline, payload, workers, backend, ray_address
         )
     else:
-        episodes = map_unordered(
+        episodes = _pool(
             worker_module._worker_run,
             [plan.tasks[i] for i in todo],
-            workers=workers,
-            backend=backend,
-            initializer=worker_module._worker_init,
-            initargs=(payload, plan.policy.name, plan.trust_pickle),
-            ray_address=ray_address,
+            (payload, plan.policy.name, plan.trust_pickle),
+            workers,
+            backend,
+            ray_address,
         )
         try:
             for k, episode in episodes:
@@ -472,6 +471,29 @@ def run_plan(
     if stopped is not None:
         raise EvaluationFailed(_failure_line(stopped, plan, todo), out, new) from stopped
     return out
+
+
+def _pool(
+    fn: Callable[[Any], Any],
+    items: list[Any],
+    initargs: tuple[Any, ...],
+    workers: int,
+    backend: str,
+    ray_address: str | None,
+) -> Any:
+    """:func:`map_unordered` of ``fn`` over ``items`` in workers that run
+    :func:`_worker_init` (by its importable name, see :func:`run_plan`)."""
+    from baselines import evaluate as worker_module
+
+    return map_unordered(
+        fn,
+        items,
+        workers=workers,
+        backend=backend,
+        initializer=worker_module._worker_init,
+        initargs=initargs,
+        ray_address=ray_address,
+    )
 
 
 class _EpisodeError(Exception):
@@ -515,14 +537,13 @@ def _run_chunks(
             worker_module._close_inline_worker()
             bar.close()
         return None
-    episodes = map_unordered(
+    episodes = _pool(
         worker_module._worker_run_chunk,
         [[plan.tasks[t] for t in chunk] for chunk in chunks],
-        workers=workers,
-        backend=backend,
-        initializer=worker_module._worker_init,
-        initargs=(payload, plan.policy.name, plan.trust_pickle),
-        ray_address=ray_address,
+        (payload, plan.policy.name, plan.trust_pickle),
+        workers,
+        backend,
+        ray_address,
     )
     try:
         for k, figures in episodes:

@@ -106,16 +106,19 @@ class SingleEnvLoop:
         return obs, infos
 
     def step(self, index: NDArray[np.intp], actions: NDArray[Any]) -> StepBatch:
-        n = len(index)
-        obs = np.empty((n, *self.single_observation_space.shape), np.float32)
-        rewards = np.zeros(n, np.float64)
-        terminated = np.zeros(n, np.bool_)
-        truncated = np.zeros(n, np.bool_)
+        obs = np.empty((len(index), *self.single_observation_space.shape), np.float32)
+        rewards = np.zeros(len(index), np.float64)
+        terminated = np.zeros(len(index), np.bool_)
+        truncated = np.zeros(len(index), np.bool_)
         infos: list[Info] = []
-        for k, i in enumerate(index.tolist()):
-            obs[k], rewards[k], terminated[k], truncated[k], info = self.envs[i].step(actions[k])
+        for k, result in enumerate(self._step_robots(index, actions)):
+            obs[k], rewards[k], terminated[k], truncated[k], info = result
             infos.append(info)
         return obs, rewards, terminated, truncated, infos
+
+    def _step_robots(self, index: NDArray[np.intp], actions: NDArray[Any]) -> list[Any]:
+        """Each robot of ``index``'s ``env.step`` result, one after the other."""
+        return [self.envs[i].step(actions[k]) for k, i in enumerate(index.tolist())]
 
     def robot(self, i: int) -> gym.Env:
         return self.envs[i]
@@ -130,25 +133,17 @@ class SingleEnvLoop:
 
 class LockstepEnvs(SingleEnvLoop):
     """N single envs of a controller id stepped in lockstep: each robot runs its own env
-    step (:meth:`step_requests`), and the CPG work of all robots' control steps is served
-    in one batched call per round (:func:`frog_env.lockstep.run_together`). Each robot is
-    still bit for bit the env ``gym.make`` builds; resets run robot by robot."""
+    step (:meth:`step_requests`), and the CPG and joint-target work of all robots' control
+    steps is served in one batched call per kind and round
+    (:func:`frog_env.lockstep.run_together`). Each robot is still bit for bit the env
+    ``gym.make`` builds; resets run robot by robot."""
 
-    def step(self, index: NDArray[np.intp], actions: NDArray[Any]) -> StepBatch:
-        n = len(index)
-        obs = np.empty((n, *self.single_observation_space.shape), np.float32)
-        rewards = np.zeros(n, np.float64)
-        terminated = np.zeros(n, np.bool_)
-        truncated = np.zeros(n, np.bool_)
+    def _step_robots(self, index: NDArray[np.intp], actions: NDArray[Any]) -> list[Any]:
+        """Each robot of ``index``'s step result, the robots stepped together."""
         robots = [self.envs[i] for i in index.tolist()]
-        results = run_together(
+        return run_together(
             [env.step_requests(actions[k]) for k, env in enumerate(robots)]  # type: ignore[attr-defined]
         )
-        infos: list[Info] = []
-        for k, (o, r, term, trunc, info) in enumerate(results):
-            obs[k], rewards[k], terminated[k], truncated[k] = o, r, term, trunc
-            infos.append(info)
-        return obs, rewards, terminated, truncated, infos
 
 
 def _robot_batch(creator: Callable[..., gym.Env], kwargs: Info, num_envs: int) -> RobotBatch:

@@ -25,6 +25,7 @@ from frog_env.controller.sensors import Sensors
 from frog_env.controller.stance import StanceSweep
 from frog_env.controller.swing import SwingRetarget
 from frog_env.joint_targets import JointTargetConfig, joint_targets, leg_angles
+from frog_env.lockstep import run_alone
 from frog_env.perception import ForbiddenMap
 from frog_env.terrain import Layout, Obstacle
 
@@ -532,8 +533,10 @@ def test_a_leg_reaching_a_gated_lift_off_gets_no_swing_feed_forward(stopping: bo
         deferred = np.zeros(C.N_LEGS, dtype=bool)
         deferred[RH] = held
         act = Actuation(ctl.model, ctl.ids, ctl.cfg, ctl.dt)  # the same (empty) history
-        return act.command(
-            ctl.cpg, ctl.amps, 1.0, angles, ctl.stance.extension, deferred, quiet, sensors
+        return run_alone(
+            act.command_steps(
+                ctl.cpg, ctl.amps, 1.0, angles, ctl.stance.extension, deferred, quiet, sensors
+            )
         )
 
     held = command(True, False)

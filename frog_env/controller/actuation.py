@@ -23,7 +23,7 @@ from frog_env.checks import check_fields, check_non_negative
 from frog_env.control import InverseDynamics, actuator_command
 from frog_env.cpg import normalised
 from frog_env.joint_targets import joint_targets, joints_from_leg, leg_angles
-from frog_env.lockstep import CPGPeek, JointTargets, Steps, run_alone
+from frog_env.lockstep import CPGPeek, JointTargets, Steps
 
 from .oscillator import GaitCPG
 from .sensors import Sensors
@@ -151,22 +151,6 @@ class Actuation:
             np.asarray(extension, dtype=np.float64),
         )
 
-    def command(
-        self,
-        cpg: GaitCPG,
-        amps: Amplitudes,
-        t: float,
-        stance_angles: tuple[FloatArray | None, FloatArray | None],
-        extension: FloatArray,
-        deferred: BoolArray,
-        quiet: bool,
-        sensors: Sensors,
-    ) -> FloatArray:
-        """Actuator commands (ctrl, 8): :meth:`command_steps` run alone."""
-        return run_alone(
-            self.command_steps(cpg, amps, t, stance_angles, extension, deferred, quiet, sensors)
-        )
-
     def command_steps(
         self,
         cpg: GaitCPG,
@@ -178,7 +162,8 @@ class Actuation:
         quiet: bool,
         sensors: Sensors,
     ) -> Steps[FloatArray]:
-        """Actuator commands (ctrl, 8): targets now and one step ahead (``stance_angles``:
+        """Actuator commands (ctrl, 8), as lockstep requests (:mod:`frog_env.lockstep`;
+        ``run_alone`` for one robot): targets now and one step ahead (``stance_angles``:
         velocity-stance angles now and ahead), and the inverse dynamics with the stance
         sub-model for the loaded stance legs.
 
