@@ -177,6 +177,8 @@ def run_together(all_steps: Sequence[Steps[Any]]) -> list[Any]:
     each live generator per round, served by :func:`serve`); their return values in order.
 
     Each generator sees exactly the replies it would get from :func:`run_alone`."""
+    if len(all_steps) == 1:
+        return [run_alone(all_steps[0])]
     results: list[Any] = [None] * len(all_steps)
     pending: dict[int, Request] = {}
     for i, steps in enumerate(all_steps):
