@@ -142,7 +142,13 @@ def _worker_run_chunk(
     chunk: list[Task], on_result: Callable[[int, dict[str, Any]], None] | None = None
 ) -> list[dict[str, Any]]:
     """Episodes of one suite and split run together in lockstep in a worker
-    (:func:`baselines.rollout.run_episodes`), each with the figures it gets alone."""
+    (:func:`baselines.rollout.run_episodes`), each with the figures it gets alone; a chunk
+    of one is :func:`_worker_run`."""
+    if len(chunk) == 1:
+        episode = _worker_run(chunk[0])
+        if on_result is not None:
+            on_result(0, episode)
+        return [episode]
     suite, _, split = chunk[0]
     k = len(chunk)
     return run_episodes(
@@ -431,39 +437,10 @@ def run_plan(
     bar = _Progress(len(todo), plan.policy.name, progress)
     started = time.perf_counter()
     stopped: BaseException | None = None
-    # The workers' functions by their importable name: under ``python -m baselines.evaluate``
-    # this module is __main__, whose functions Ray would pickle by value, each with a copy
-    # of _WORKER of its own (so the initializer's policy would not be the one run sees).
-    from baselines import evaluate as worker_module
-
-    if robots > 1:
-        chunks = _chunks(plan.tasks, todo, robots)
-        stopped = _run_chunks(
-            plan, chunks, results, bar, inline, payload, workers, backend, ray_address
-        )
-    else:
-        episodes = _pool(
-            worker_module._worker_run,
-            [plan.tasks[i] for i in todo],
-            (payload, plan.policy.name, plan.trust_pickle),
-            workers,
-            backend,
-            ray_address,
-        )
-        try:
-            for k, episode in episodes:
-                results[todo[k]] = episode
-                bar.update()
-        except (KeyboardInterrupt, Exception) as err:
-            stopped = err
-        finally:
-            episodes.close()
-            if inline:
-                _close_inline_worker()
-            bar.close()
-        if isinstance(stopped, WorkerError):
-            suite, index, _ = plan.tasks[todo[stopped.index]]
-            stopped = _named(f"episode {suite.name}-{index}: {stopped}", stopped)
+    chunks = _chunks(plan.tasks, todo, robots)
+    stopped = _run_chunks(
+        plan, chunks, results, bar, inline, payload, workers, backend, ray_address
+    )
     out = _results(plan, results, workers, backend, time.perf_counter() - started, robots)
     new = len(results) - len(plan.done)
     if isinstance(stopped, KeyboardInterrupt):
@@ -471,29 +448,6 @@ def run_plan(
     if stopped is not None:
         raise EvaluationFailed(_failure_line(stopped, plan, todo), out, new) from stopped
     return out
-
-
-def _pool(
-    fn: Callable[[Any], Any],
-    items: list[Any],
-    initargs: tuple[Any, ...],
-    workers: int,
-    backend: str,
-    ray_address: str | None,
-) -> Any:
-    """:func:`map_unordered` of ``fn`` over ``items`` in workers that run
-    :func:`_worker_init` (by its importable name, see :func:`run_plan`)."""
-    from baselines import evaluate as worker_module
-
-    return map_unordered(
-        fn,
-        items,
-        workers=workers,
-        backend=backend,
-        initializer=worker_module._worker_init,
-        initargs=initargs,
-        ray_address=ray_address,
-    )
 
 
 class _EpisodeError(Exception):
@@ -517,8 +471,12 @@ def _run_chunks(
     backend: str,
     ray_address: str | None,
 ) -> BaseException | None:
-    """Run ``chunks`` of episodes in lockstep into ``results``; what stopped them, if
-    anything (the finished episodes stay in ``results``)."""
+    """Run ``chunks`` of episodes (one episode each for ``robots=1``, else up to that many
+    in lockstep) into ``results``; what stopped them, if anything (the finished episodes
+    stay in ``results``)."""
+    # The workers' functions by their importable name: under ``python -m baselines.evaluate``
+    # this module is __main__, whose functions Ray would pickle by value, each with a copy
+    # of _WORKER of its own (so the initializer's policy would not be the one run sees).
     from baselines import evaluate as worker_module
 
     if inline:
@@ -537,13 +495,14 @@ def _run_chunks(
             worker_module._close_inline_worker()
             bar.close()
         return None
-    episodes = _pool(
+    episodes = map_unordered(
         worker_module._worker_run_chunk,
         [[plan.tasks[t] for t in chunk] for chunk in chunks],
-        (payload, plan.policy.name, plan.trust_pickle),
-        workers,
-        backend,
-        ray_address,
+        workers=workers,
+        backend=backend,
+        initializer=worker_module._worker_init,
+        initargs=(payload, plan.policy.name, plan.trust_pickle),
+        ray_address=ray_address,
     )
     try:
         for k, figures in episodes:
@@ -553,7 +512,10 @@ def _run_chunks(
     except (KeyboardInterrupt, Exception) as err:
         if isinstance(err, WorkerError):
             names = [f"{plan.tasks[t][0].name}-{plan.tasks[t][1]}" for t in chunks[err.index]]
-            return _named(f"one of episodes {', '.join(names)}: {err}", err)
+            which = (
+                f"episode {names[0]}" if len(names) == 1 else f"one of episodes {', '.join(names)}"
+            )
+            return _named(f"{which}: {err}", err)
         return err
     finally:
         episodes.close()
