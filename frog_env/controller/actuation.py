@@ -21,8 +21,7 @@ from frog_env import robot
 from frog_env.amplitude import Amplitudes
 from frog_env.checks import check_fields, check_non_negative
 from frog_env.control import InverseDynamics, actuator_command
-from frog_env.cpg import normalised
-from frog_env.joint_targets import joint_targets, joints_from_leg, leg_angles
+from frog_env.joint_targets import joints_from_leg, leg_angles
 from frog_env.lockstep import CPGPeek, JointTargets, Steps
 
 from .oscillator import GaitCPG
@@ -101,29 +100,6 @@ class Actuation:
         self.amplitude_floored = bool(np.any(tp < 0) or np.any(tm < 0))
         return Amplitudes(np.maximum(tp, 0.0), np.maximum(tm, 0.0), amps.u, amps.clipped)
 
-    def targets(
-        self,
-        state: FloatArray,
-        amps: Amplitudes,
-        t: float,
-        stance_angle: FloatArray | None,
-        extension: FloatArray,
-    ) -> FloatArray:
-        """Joint targets (rad) for CPG ``state`` at controller time ``t`` (s): the knee lift
-        fades in over ``start_ramp``; ``stance_angle`` overrides the velocity-stance legs."""
-        cfg = self.cfg
-        ramp = cfg.actuation.start_ramp
-        scale = 1.0 if ramp <= 0 else min(1.0, t / ramp)
-        return joint_targets(
-            normalised(state),
-            self.used_amplitudes(amps),
-            cfg.amplitude,
-            cfg.joints,
-            scale,
-            stance_angle,
-            extension if extension.any() else None,
-        )
-
     def targets_request(
         self,
         states: FloatArray,
@@ -132,8 +108,10 @@ class Actuation:
         stance_angles: tuple[FloatArray | None, FloatArray | None],
         extension: FloatArray,
     ) -> JointTargets:
-        """:meth:`targets` of the CPG ``states`` (m, 4, 2) with ``stance_angles`` one per
-        state, as one request (:mod:`frog_env.lockstep`): the same bits, batched."""
+        """Joint targets (rad) of the CPG ``states`` (m, 4, 2) at controller time ``t`` (s),
+        as one request (:mod:`frog_env.lockstep`): the knee lift fades in over
+        ``start_ramp``; ``stance_angles`` (one per state, None: the phase-driven stance)
+        override the velocity-stance legs."""
         cfg = self.cfg
         ramp = cfg.actuation.start_ramp
         scale = 1.0 if ramp <= 0 else min(1.0, t / ramp)
