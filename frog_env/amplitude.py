@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from frog_env import libm
 from frog_env.checks import check_fields
 
 FloatArray = NDArray[np.float64]
@@ -64,7 +65,7 @@ def _asin_clipped(ratio: FloatArray, limit: float) -> tuple[FloatArray, NDArray[
     """asin(ratio) limited to [-limit, limit]; reports which entries were limited."""
     lim = np.sin(limit)
     clipped = np.abs(ratio) > lim
-    return np.arcsin(np.clip(ratio, -lim, lim)), clipped
+    return libm.asin(np.clip(ratio, -lim, lim)), clipped
 
 
 def switched_amplitude(
@@ -96,7 +97,7 @@ def hip_signal(x: ArrayLike, amps: Amplitudes, cfg: AmplitudeConfig) -> FloatArr
     """Leg angle (rad) of each leg: eq. 5 times x, then eq. 8 where ``u > 0``."""
     x = np.asarray(x, dtype=np.float64)
     X = switched_amplitude(x, amps.theta_plus, amps.theta_minus, cfg.switch_rate) * x
-    u_angle = np.arcsin(np.clip(amps.u / cfg.leg_length, 0.0, 1.0))
+    u_angle = libm.asin(np.clip(amps.u / cfg.leg_length, 0.0, 1.0))
     return np.where(amps.u > 0.0, saturate(X, u_angle, cfg.saturation_rate), X)
 
 

@@ -45,6 +45,7 @@ from types import MappingProxyType
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from frog_env import libm
 from frog_env.checks import check_fields
 from frog_env.constants import LEGS, N_LEGS
 
@@ -262,7 +263,7 @@ def limit_cycle_state(offsets: ArrayLike, phase0: float = 0.0) -> FloatArray:
 def phases(state: ArrayLike) -> FloatArray:
     """phi_i = atan2(y_i, x_i) wrapped to [0, 2 pi) (rad), shape (4,)."""
     s = np.asarray(state, dtype=np.float64)
-    return np.mod(np.arctan2(s[:, 1], s[:, 0]), 2.0 * np.pi)
+    return np.mod(libm.atan2(s[:, 1], s[:, 0]), 2.0 * np.pi)
 
 
 def normalised(state: ArrayLike) -> FloatArray:

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from frog_env import constants as C
+from frog_env import libm
 from frog_env.amplitude import AmplitudeConfig, Amplitudes, hip_signal
 from frog_env.checks import check_fields
 
@@ -74,7 +75,7 @@ class JointTargetConfig:
 def knee_angle(y: ArrayLike, cfg: JointTargetConfig) -> FloatArray:
     """Knee flexion (rad): stance value plus ``knee_lift * (-y)`` while y < 0 (swing)."""
     y = np.asarray(y, dtype=np.float64)
-    return cfg.knee_stance + cfg.knee_lift * np.maximum(-y, 0.0) ** cfg.lift_exponent
+    return cfg.knee_stance + cfg.knee_lift * libm.power(np.maximum(-y, 0.0), cfg.lift_exponent)
 
 
 def shaped_hip_input(x: ArrayLike, y: ArrayLike, cfg: JointTargetConfig) -> FloatArray:
@@ -83,7 +84,7 @@ def shaped_hip_input(x: ArrayLike, y: ArrayLike, cfg: JointTargetConfig) -> Floa
     swing = np.clip(-1.0 + cfg.swing_reach * (x + 1.0), -1.0, 1.0)
     if cfg.stance_profile == "cosine":
         return np.where(np.asarray(y) >= 0.0, x, swing)
-    return np.where(np.asarray(y) >= 0.0, (2.0 / np.pi) * np.arcsin(x), swing)
+    return np.where(np.asarray(y) >= 0.0, (2.0 / np.pi) * libm.asin(x), swing)
 
 
 def joints_from_leg(leg_angle: ArrayLike, knee: ArrayLike) -> FloatArray:
@@ -123,10 +124,10 @@ def joint_targets(
     x, y = s[..., 0], s[..., 1]
     leg = hip_signal(shaped_hip_input(x, y, cfg), amps, amp_cfg)
     if cfg.stance_profile == "affine":
-        xl = (2.0 / np.pi) * np.arcsin(np.clip(x, -1.0, 1.0))
+        xl = (2.0 / np.pi) * libm.asin(np.clip(x, -1.0, 1.0))
         start = np.where(
             amps.u > 0.0,
-            -np.arcsin(np.clip(amps.u / amp_cfg.leg_length, 0.0, 1.0)),
+            -libm.asin(np.clip(amps.u / amp_cfg.leg_length, 0.0, 1.0)),
             amps.theta_plus,
         )
         affine = start * 0.5 * (1.0 + xl) - amps.theta_minus * 0.5 * (1.0 - xl)
@@ -150,7 +151,7 @@ def level_knee(
     if extension is not None:
         c = c + np.asarray(extension, dtype=np.float64) / (2.0 * C.THIGH_LENGTH)
     c = c / np.cos(np.asarray(leg_angle, dtype=np.float64))
-    return np.maximum(2.0 * np.arccos(np.clip(c, -1.0, 1.0)), cfg.min_knee)
+    return np.maximum(2.0 * libm.acos(np.clip(c, -1.0, 1.0)), cfg.min_knee)
 
 
 def leg_angles(q: ArrayLike) -> FloatArray:

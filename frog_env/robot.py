@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from frog_env import constants as C
+from frog_env import libm
 
 FloatArray = NDArray[np.float64]
 
@@ -70,9 +71,9 @@ def trunk_quat(data: mujoco.MjData) -> FloatArray:
 def yaw_pitch_roll(quat: FloatArray) -> tuple[float, float, float]:
     """Z-Y-X Euler angles (rad) of a (w, x, y, z) quaternion."""
     w, x, y, z = quat
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    yaw = libm.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    pitch = libm.asin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    roll = libm.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     return float(yaw), float(pitch), float(roll)
 
 
@@ -82,27 +83,26 @@ def yaw_of(quat: FloatArray | list[float]) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
-def ground_y(qpos: FloatArray) -> float:
+def ground_y(qpos: FloatArray | list[float]) -> float:
     """World y (m) where the trunk's z axis meets the ground (z = 0).
 
     The trunk's centre sways sideways when it rolls about the line of its feet (6 deg of
     roll at 0.69 m moves it 7 cm), while the feet stay on their tracks. This point does not
     move with that roll: it is the lateral position of the legs' planes at the ground.
     """
-    z = float(qpos[2])
-    w, x, y, qz = (float(v) for v in qpos[3:7])
+    _, y0, z, w, x, y, qz = (qpos.tolist() if isinstance(qpos, np.ndarray) else qpos)[:7]
     axis_y = 2.0 * (y * qz - w * x)
     axis_z = 1.0 - 2.0 * (x * x + y * y)
     if axis_z < 0.5:  # tilted past 60 deg (fallen): no meaningful ground point
-        return float(qpos[1])
-    return float(qpos[1]) - z * axis_y / axis_z
+        return float(y0)
+    return float(y0 - z * axis_y / axis_z)
 
 
 def tilt(quat: FloatArray) -> float:
     """Angle (rad) between the trunk's z axis and the world vertical."""
     _w, x, y, _ = quat
     cos_tilt = 1.0 - 2.0 * (x * x + y * y)
-    return float(np.arccos(np.clip(cos_tilt, -1.0, 1.0)))
+    return float(libm.acos(np.clip(cos_tilt, -1.0, 1.0)))
 
 
 def body_velocity(data: mujoco.MjData) -> tuple[FloatArray, FloatArray]:

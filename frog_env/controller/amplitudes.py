@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from frog_env import constants as C
+from frog_env import libm
 from frog_env.amplitude import AmplitudeConfig, Amplitudes, adjust
 
 FloatArray = NDArray[np.float64]
@@ -33,7 +34,7 @@ class PeriodAmplitudes:
         Eq. 6 carries each leg's theta+/theta- split from period to period unchanged, so its
         initial condition decides the split forever; the standstill zeros give each trot pair
         a lopsided split under the paper's H-halving."""
-        th = float(np.arcsin(0.5 * hip_travel / self.cfg.leg_length))
+        th = float(libm.asin(0.5 * hip_travel / self.cfg.leg_length))
         self.planned = Amplitudes(np.full(C.N_LEGS, th), np.full(C.N_LEGS, th))
 
     def plan(self, steps: FloatArray, H: float, duty: float) -> None:
@@ -52,7 +53,7 @@ class PeriodAmplitudes:
         cfg = self.cfg
         lim = np.sin(cfg.max_amplitude)
         ratio = np.sin(self.planned.theta_minus) + sweep / cfg.leg_length
-        theta_minus = np.arcsin(np.clip(ratio, 0.0, lim))
+        theta_minus = libm.asin(np.clip(ratio, 0.0, lim))
         self.planned = Amplitudes(
             self.planned.theta_plus, theta_minus, self.planned.u, self.planned.clipped
         )

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from frog_env import constants as C
+from frog_env import libm
 from frog_env.checks import check_fields, check_non_negative
 
 from .map_view import MapView
@@ -196,7 +197,7 @@ class StanceSweep:
             tm[leg] = planned_theta_minus
         else:
             L = cfg.amplitude.leg_length
-            self.angle[leg] = float(np.arcsin(np.clip(landing / L, -1.0, 1.0)))
+            self.angle[leg] = float(libm.asin(np.clip(landing / L, -1.0, 1.0)))
         self.theta_minus = tm
 
     @staticmethod
@@ -308,7 +309,7 @@ class StanceSweep:
         offset = self.keep_out_of_zones(held, offset, hips, view)
         hit = held & (offset / L < -lim)
         self.clip_events += int(np.count_nonzero(hit))
-        angle = np.arcsin(np.clip(offset / L, -lim, lim))
+        angle = libm.asin(np.clip(offset / L, -lim, lim))
         self.angle = np.where(held, angle, self.angle)
         self.theta_minus = np.where(held, -self.angle, self.theta_minus)
 
@@ -339,4 +340,4 @@ class StanceSweep:
             return np.where(self.velocity, self.angle, np.nan)
         L = self.cfg.amplitude.leg_length
         nxt = np.sin(self.angle) - max(v_cmd, 0.0) * self.dt / L
-        return np.where(self.velocity, np.arcsin(np.clip(nxt, -1.0, 1.0)), np.nan)
+        return np.where(self.velocity, libm.asin(np.clip(nxt, -1.0, 1.0)), np.nan)

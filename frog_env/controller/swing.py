@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from frog_env import constants as C
+from frog_env import libm
 from frog_env.amplitude import Amplitudes
 from frog_env.checks import check_fields, check_non_negative
 
@@ -192,7 +193,7 @@ class SwingRetarget:
                 self.clip_events += 1
             ratio = float(np.clip(ratio, -lim, lim))
             if ratio >= 0:
-                tp[i], u[i] = np.arcsin(ratio), 0.0
+                tp[i], u[i] = libm.asin(ratio), 0.0
             else:
                 tp[i], u[i] = 0.0, -ratio * L
         self.theta_plus, self.u = tp, u
