@@ -496,6 +496,25 @@ def test_a_bridge_admits_a_piece_of_other_code_only_with_identical_episodes(
     assert lb.main(["--render", str(done / "leaderboard.json"), "--out-dir", str(again)]) == 0
     assert (again / "LEADERBOARD.md").read_text() == md
 
+    # The bridged board is a first board too: its code is that of its unbridged entries,
+    # and a piece of a third code joins it through the same bridge.
+    third = {**runs, "scripted": new_code(runs["scripted"])}
+    third["ppo_amplitude"] = new_code(runs["ppo_amplitude"])
+    for run in (*third["scripted"], *third["ppo_amplitude"]):
+        run["config"]["code_digest"] = "e" * 64
+    extra = _piece(board, third, ["scripted", "ppo_amplitude"], tmp_path / "third")
+    final = tmp_path / "final"
+    argv = [
+        "--merge", str(done / "leaderboard.json"), str(extra), "--bridge", "scripted",
+        "--out-dir", str(final),
+    ]  # fmt: skip
+    assert lb.main(argv) == 0
+    got = json.loads((final / "leaderboard.json").read_text())
+    assert list(got["entries"]) == ["scripted", "blind", "random", "ppo_foothold", "ppo_amplitude"]
+    pieces = got["config"]["pieces"]
+    assert pieces[-1]["code"] == f"code_digest {'e' * 64}"
+    assert pieces[-1]["bridge"] == {"entry": "scripted", "identical_episodes": n}
+
 
 def test_render_keeps_the_stored_figures_when_results_are_missing(
     tiny_board: tuple[Path, Path, str], tmp_path: Path

@@ -69,8 +69,21 @@ def _load(path: Path) -> tuple[dict[str, Any], dict[str, list[dict[str, Any]]]]:
 
 def _code(board: Mapping[str, Any], runs: Mapping[str, list[Mapping[str, Any]]]) -> str:
     """What identifies the code of a piece: its results' one ``code_digest``, else its
-    unmodified commit (BoardError when neither says)."""
-    digests = {r["config"].get("code_digest") for rs in runs.values() for r in rs}
+    unmodified commit (BoardError when neither says). A merged board's entries that joined
+    through a bridge carry their own code; the board's is that of the others."""
+    bridged = {
+        name
+        for piece in board["config"].get("pieces") or ()
+        if piece.get("bridge")
+        for name in piece.get("entries", ())
+        if name != piece["bridge"]["entry"]
+    }
+    digests = {
+        r["config"].get("code_digest")
+        for name, rs in runs.items()
+        if name not in bridged
+        for r in rs
+    }
     if len(digests) == 1 and None not in digests:
         return f"code_digest {next(iter(digests))}"
     if len(digests) > 1:
