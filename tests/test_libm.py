@@ -57,7 +57,7 @@ def test_atan2_broadcasts_like_numpy(y: np.ndarray, x: np.ndarray) -> None:
         return
     got = libm.atan2(y, x)
     yb, xb = np.broadcast_arrays(y, x)
-    want = [math.atan2(a, b) for a, b in zip(yb.ravel().tolist(), xb.ravel().tolist())]
+    want = [math.atan2(a, b) for a, b in zip(yb.ravel().tolist(), xb.ravel().tolist(), strict=True)]
     assert _same(got, np.array(want).reshape(shape))
 
 
