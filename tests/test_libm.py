@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +21,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+import frog_env
 from frog_env import libm
 
 CAP = "X86_V4 AVX512_ICL AVX512_SPR"
@@ -118,3 +121,17 @@ def test_controller_kernels_do_not_depend_on_numpy_dispatch() -> None:
         "sys.stdout.write(h.hexdigest())\n"
     )
     assert _in_subprocess(code, cap=False) == _in_subprocess(code, cap=True)
+
+
+def test_the_package_calls_no_dispatch_dependent_numpy_function() -> None:
+    """numpy functions whose float64 result depends on its SIMD dispatch (measured in
+    docs/design.md, section 8) stay out of frog_env: use frog_env.libm."""
+    banned = re.compile(r"\bnp\.(arcsin|arccos|arctan2|arctan|exp|log|power)\(")
+    root = Path(frog_env.__file__).parent
+    hits = [
+        f"{path.relative_to(root)}:{n}: {line.strip()}"
+        for path in sorted(root.rglob("*.py"))
+        for n, line in enumerate(path.read_text("utf-8").splitlines(), 1)
+        if banned.search(line)
+    ]
+    assert not hits, "\n".join(hits)
