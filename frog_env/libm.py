@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -78,44 +77,28 @@ def _binary(fn: Callable[[float, float], float], x: ArrayLike, y: ArrayLike) -> 
     return out
 
 
-@overload
-def asin(x: float) -> float: ...
-@overload
-def asin(x: ArrayLike) -> FloatArray: ...
-def asin(x):  # type: ignore[no-untyped-def]
+Real = float | FloatArray | np.float64
+"""A float in, a float out; an array (or numpy scalar) in, the same kind out."""
+
+
+def asin(x: float | ArrayLike) -> Real:
     """arcsin (rad), as ``np.arcsin`` without AVX-512: NaN outside [-1, 1]."""
-    if type(x) is float:
-        return _asin(x)
-    return _unary(math.asin, _asin, x)
+    return _asin(x) if type(x) is float else _unary(math.asin, _asin, x)
 
 
-@overload
-def acos(x: float) -> float: ...
-@overload
-def acos(x: ArrayLike) -> FloatArray: ...
-def acos(x):  # type: ignore[no-untyped-def]
+def acos(x: float | ArrayLike) -> Real:
     """arccos (rad), as ``np.arccos`` without AVX-512: NaN outside [-1, 1]."""
-    if type(x) is float:
-        return _acos(x)
-    return _unary(math.acos, _acos, x)
+    return _acos(x) if type(x) is float else _unary(math.acos, _acos, x)
 
 
-@overload
-def atan2(y: float, x: float) -> float: ...
-@overload
-def atan2(y: ArrayLike, x: ArrayLike) -> FloatArray: ...
-def atan2(y, x):  # type: ignore[no-untyped-def]
+def atan2(y: float | ArrayLike, x: float | ArrayLike) -> Real:
     """The angle (rad) of the point (x, y), as ``np.arctan2`` without AVX-512; broadcasts."""
     if type(y) is float and type(x) is float:
         return math.atan2(y, x)
     return _binary(math.atan2, y, x)
 
 
-@overload
-def power(x: float, p: float) -> float: ...
-@overload
-def power(x: ArrayLike, p: ArrayLike) -> FloatArray: ...
-def power(x, p):  # type: ignore[no-untyped-def]
+def power(x: float | ArrayLike, p: float | ArrayLike) -> Real:
     """``x ** p``, as ``np.power`` of float64 without AVX-512 (NaN for a negative base to a
     non-integer power, inf on overflow); broadcasts."""
     if type(x) is float and type(p) is float:
