@@ -42,18 +42,12 @@ def _pow(a: float, b: float) -> float:
         return math.copysign(math.inf, a) if b % 2.0 == 1.0 else math.inf
 
 
-def _floats(x: ArrayLike) -> FloatArray:
-    if type(x) is np.ndarray and x.dtype == np.float64:
-        return x
-    return np.asarray(x, dtype=np.float64)
-
-
 def _unary(
     fast: Callable[[float], float], safe: Callable[[float], float], x: ArrayLike
 ) -> FloatArray | np.float64:
     """``fast`` (a ``math`` function) on each element; ``safe`` for all of them if ``fast``
     raised (an element outside its domain)."""
-    a = _floats(x)
+    a = np.asarray(x, dtype=np.float64)
     if a.ndim == 0:
         return np.float64(safe(float(a)))
     values = a.tolist() if a.ndim == 1 else a.ravel().tolist()
@@ -67,7 +61,7 @@ def _unary(
 
 
 def _binary(fn: Callable[[float, float], float], x: ArrayLike, y: ArrayLike) -> FloatArray:
-    a, b = _floats(x), _floats(y)
+    a, b = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
     if a.shape != b.shape:
         a, b = np.broadcast_arrays(a, b)
     if a.ndim == 0:

@@ -10,7 +10,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from frog_env import constants as C
-from frog_env import libm
 
 FloatArray = NDArray[np.float64]
 
@@ -70,14 +69,14 @@ def trunk_quat(data: mujoco.MjData) -> FloatArray:
 
 def yaw_pitch_roll(quat: FloatArray) -> tuple[float, float, float]:
     """Z-Y-X Euler angles (rad) of a (w, x, y, z) quaternion."""
-    w, x, y, z = quat
-    yaw = libm.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    pitch = libm.asin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    roll = libm.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    return float(yaw), float(pitch), float(roll)
+    w, x, y, z = quat.tolist() if isinstance(quat, np.ndarray) else quat
+    yaw = yaw_of((w, x, y, z))
+    pitch = math.asin(float(np.clip(2 * (w * y - z * x), -1.0, 1.0)))
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    return yaw, pitch, roll
 
 
-def yaw_of(quat: FloatArray | list[float]) -> float:
+def yaw_of(quat: FloatArray | list[float] | tuple[float, ...]) -> float:
     """Heading (rad) of a (w, x, y, z) quaternion: the Z-Y-X yaw angle."""
     w, x, y, z = quat.tolist() if isinstance(quat, np.ndarray) else quat
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
@@ -100,9 +99,9 @@ def ground_y(qpos: FloatArray | list[float]) -> float:
 
 def tilt(quat: FloatArray) -> float:
     """Angle (rad) between the trunk's z axis and the world vertical."""
-    _w, x, y, _ = quat
+    _w, x, y, _ = quat.tolist() if isinstance(quat, np.ndarray) else quat
     cos_tilt = 1.0 - 2.0 * (x * x + y * y)
-    return float(libm.acos(np.clip(cos_tilt, -1.0, 1.0)))
+    return math.acos(float(np.clip(cos_tilt, -1.0, 1.0)))
 
 
 def body_velocity(data: mujoco.MjData) -> tuple[FloatArray, FloatArray]:
