@@ -16,14 +16,19 @@ count; PPO's torch runs on one thread, as in ``train/ppo.py``):
   settings, generated layouts), rollout collection, resets and updates together: samples
   (env steps, one gait period each) and simulated seconds per CPU second;
 * ``ppo_vector``: the same on the native vector env of eight robots in lockstep
-  (``train.vec_sb3``), with the same samples per rollout.
+  (``train.vec_sb3``), with the same samples per rollout;
+* ``physics``: MuJoCo alone on the scripted baseline's trajectory: one robot's episode on the
+  first layout is recorded (its start state and every control step's ``ctrl``), then
+  replayed by ``mj_step`` with nothing else per step. Its rate over Ant-v5's,
+  ``physics_over_ant``, is the ceiling of ``scripted_rtf_over_ant``: what a controller and
+  env bookkeeping that cost nothing would reach.
 
 Each measurement gets ``--seconds`` of CPU time in all, ``--seconds / --rounds`` per round
 (at least one unit of work per round); its figure is the best (least disturbed) round, the
 median is in the JSON too. Written to ``--json``, atomically:
 ``scripted_rtf_over_ant`` (N-robot scripted robot-seconds per CPU second over Ant-v5's
-simulated seconds per CPU second), ``batch_speedup`` (the N-robot rate over the one-robot
-rate), the raw figures and the machine. Usage::
+simulated seconds per CPU second), ``physics_over_ant``, ``batch_speedup`` (the N-robot
+rate over the one-robot rate), the raw figures and the machine. Usage::
 
     python -m benchmarks.throughput [--episodes 3] [--seconds 30] [--rounds 3] [--json OUT]
 """
@@ -39,6 +44,7 @@ from dataclasses import dataclass, field
 from typing import Any, Final
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 from gymnasium.vector import AutoresetMode
 from numpy.typing import NDArray
@@ -160,6 +166,68 @@ class ScriptedRobots:
 
     def close(self) -> None:
         self.venv.close()
+
+
+class PhysicsReplay:
+    """MuJoCo alone on a scripted trajectory: the start state and each control step's
+    ``ctrl`` of one scripted episode (``suite``'s test layout 0, at most ``max_time``
+    simulated seconds), replayed by ``mj_step`` with ``frame_skip`` substeps per control
+    step, as the env steps it, and nothing else."""
+
+    def __init__(self, suite: Suite, max_time: float = 20.0) -> None:
+        policy = ScriptedPolicy()
+        env = make_env(policy, suite)
+        seed = suite.episode_seed(0)
+        obs, _ = env.reset(seed=seed, options={"layout": suite.layout(0)})
+        policy.reset(seed)
+        sim = env.unwrapped.sim
+        self.model, self.data, self.frame_skip = sim.model, sim.data, sim.frame_skip
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        self.spec = spec
+        self.start = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, self.start, spec)
+        ctrls: list[NDArray[np.float64]] = []
+        step_tuple = sim.step_tuple
+
+        def recording(ctrl: Any) -> Any:
+            ctrls.append(np.array(ctrl, dtype=np.float64))
+            return step_tuple(ctrl)
+
+        sim.step_tuple = recording  # type: ignore[method-assign]  # this instance only
+        while float(self.data.time) < max_time:
+            obs, _, terminated, truncated, _ = env.step(policy.act(obs))
+            if terminated or truncated:
+                break
+        self.ctrls = np.stack(ctrls)
+        self.env = env
+        end = self.data.qpos.copy()
+        self.replay()
+        self.same_trajectory = bool(np.array_equal(self.data.qpos, end))
+        """Whether the replay ends in the recorded episode's ``qpos``, bit for bit (it does
+        when the env sets nothing but ``ctrl`` between control steps)."""
+
+    def replay(self) -> float:
+        """One replay of the recorded episode; its simulated seconds."""
+        m, d, n = self.model, self.data, self.frame_skip
+        mujoco.mj_setState(m, d, self.start, self.spec)
+        t0 = float(d.time)
+        for c in self.ctrls:
+            d.ctrl[:] = c
+            mujoco.mj_step(m, d, nstep=n)
+        return float(d.time) - t0
+
+    def round(self, budget: float, out: Rounds) -> None:
+        """Replay until ``budget`` CPU seconds are spent (at least once)."""
+        sim = cpu = wall = 0.0
+        while cpu < budget or sim == 0.0:
+            cpu0, wall0 = time.process_time(), time.perf_counter()
+            sim += self.replay()
+            cpu += time.process_time() - cpu0
+            wall += time.perf_counter() - wall0
+        out.add(sim, cpu, wall)
+
+    def close(self) -> None:
+        self.env.close()
 
 
 def _ant_round(env: gym.Env, budget: float, out: Rounds) -> None:
@@ -314,22 +382,26 @@ def measure(
     ant.action_space.seed(0)
     ppo = PPORun(suite, ppo_steps)
     ppo_vec = PPORun(suite, ppo_steps, vector=True)
+    physics = PhysicsReplay(suite)
     # Warm-up: first-call costs and caches of every path.
     one.round(0.0, Rounds())
     many.round(0.0, Rounds())
     _ant_round(ant, 0.0, Rounds())
     ppo.warm_up()
     ppo_vec.warm_up()
-    res = {k: Rounds() for k in ("n1", "n", "ant", "ppo", "ppo_vec")}
+    physics.round(0.0, Rounds())
+    res = {k: Rounds() for k in ("n1", "n", "ant", "ppo", "ppo_vec", "physics")}
     for _ in range(rounds):
         one.round(budget, res["n1"])
         many.round(budget, res["n"])
         _ant_round(ant, budget, res["ant"])
         ppo.round(budget, res["ppo"])
         ppo_vec.round(budget, res["ppo_vec"])
+        physics.round(budget, res["physics"])
     n1 = res["n1"].summary("robot_sim_s")
     nn = res["n"].summary("robot_sim_s")
     ant_fig = res["ant"].summary("sim_s")
+    physics_fig = res["physics"].summary("sim_s")
     sim_fig, sample_fig = res["ppo"].summary("sim_s"), ppo.samples.summary("samples")
     rounds_fig = {"samples": sample_fig.pop("rounds")["samples"], **sim_fig.pop("rounds")}
     ppo_fig = {**sample_fig, **sim_fig, "rounds": rounds_fig}
@@ -341,10 +413,12 @@ def measure(
         r.close()
     ppo.close()
     ppo_vec.close()
+    physics.close()
     ant_dt = float(ant.unwrapped.dt)
     ant.close()
     return {
         "scripted_rtf_over_ant": rate_n / ant_fig["sim_s_per_cpu_s"],
+        "physics_over_ant": physics_fig["sim_s_per_cpu_s"] / ant_fig["sim_s_per_cpu_s"],
         "batch_speedup": rate_n / rate_n1,
         "scripted": {
             "env_id": one.policy.env_id,
@@ -368,6 +442,13 @@ def measure(
             },
         },
         "ant": {"env_id": ANT_ID, "actions": "uniform random", "dt": ant_dt, **ant_fig},
+        "physics": {
+            "what": "mj_step alone, replaying one scripted episode's ctrl (layout 0)",
+            "frame_skip": physics.frame_skip,
+            "control_steps": len(physics.ctrls),
+            "same_trajectory": physics.same_trajectory,
+            **physics_fig,
+        },
         "ppo": {
             "env_id": one.policy.env_id,
             "suite_settings": suite.name,
@@ -431,12 +512,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"scripted N={s['batch']['robots']:<6d} x{s['batch']['robot_sim_s_per_cpu_s']:8.1f} "
         f"robot-s per CPU s ({s['batch']['mode']})\n"
         f"Ant-v5            x{res['ant']['sim_s_per_cpu_s']:8.1f} sim s per CPU s\n"
+        f"physics only      x{res['physics']['sim_s_per_cpu_s']:8.1f} sim s per CPU s "
+        f"(mj_step replaying the scripted ctrl)\n"
         f"PPO               {res['ppo']['samples_per_cpu_s']:9.1f} samples per CPU s, "
         f"x{res['ppo']['sim_s_per_cpu_s']:.1f} sim s per CPU s (DummyVecEnv of {PPO_ENVS})\n"
         f"PPO vector env    {res['ppo_vector']['samples_per_cpu_s']:9.1f} samples per CPU s, "
         f"x{res['ppo_vector']['sim_s_per_cpu_s']:.1f} sim s per CPU s "
         f"({PPO_VECTOR_ENVS} robots in lockstep)\n"
         f"scripted_rtf_over_ant {res['scripted_rtf_over_ant']:.4f}   "
+        f"physics_over_ant {res['physics_over_ant']:.4f}   "
         f"batch_speedup {res['batch_speedup']:.3f}"
     )
     if args.json is not None:

@@ -30,6 +30,10 @@ def test_main_writes_every_figure_and_says_how_n_robots_are_run(tmp_path, capsys
     vec = res["ppo_vector"]
     assert vec["samples_per_cpu_s"] > 0 and vec["sim_s_per_cpu_s"] > 0 and vec["n_envs"] == 8
     assert vec["rounds"]["samples"] == [8.0]  # one rollout of 8 robots: at least 4 samples
+    physics = res["physics"]
+    assert physics["same_trajectory"] and physics["control_steps"] > 0
+    ant = res["ant"]["sim_s_per_cpu_s"]
+    assert res["physics_over_ant"] == pytest.approx(physics["sim_s_per_cpu_s"] / ant)
     assert {"machine", "versions", "source"} <= set(res)
     assert "wrote" in capsys.readouterr().out
 
