@@ -282,3 +282,24 @@ def test_a_failed_benchmark_write_keeps_the_previous_file(monkeypatch, tmp_path)
         sensitivity.main(["--suite", "flat", "--episodes", "1", "--json", str(out)])
     assert out.read_text() == '{"old": 1}\n'
     assert os.listdir(tmp_path) == ["s.json"]  # no temporary file left behind
+
+
+def test_saturation_reruns_each_episode_and_reports_shares_per_outcome(tmp_path, capsys) -> None:
+    import json
+
+    from benchmarks import saturation
+
+    path = tmp_path / "r.json"
+    path.write_text("{}")
+    with pytest.raises(SystemExit):
+        saturation.main([str(path)])
+    assert "not a baselines.evaluate results file" in capsys.readouterr().err
+    episode = {"suite": "weak", "split": "validation", "index": 0, "seed": 0}
+    results = {"episodes": [episode], "summary": {}, "config": {}, "policy": {"spec": "scripted"}}
+    path.write_text(json.dumps(results))
+    out = tmp_path / "s.json"
+    assert saturation.main([str(path), "--tail", "1", "--json", str(out)]) == 0
+    (row,) = json.loads(out.read_text())["episodes"]
+    assert row["index"] == 0 and row["outcome"] in capsys.readouterr().out
+    for key in ("hip", "knee", "hip_tail", "knee_tail"):
+        assert 0.0 <= row[key] <= 1.0
