@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from frog_env import constants as C
+from frog_env.scalar import clamp
 
 FloatArray = NDArray[np.float64]
 
@@ -71,7 +72,7 @@ def yaw_pitch_roll(quat: FloatArray) -> tuple[float, float, float]:
     """Z-Y-X Euler angles (rad) of a (w, x, y, z) quaternion."""
     w, x, y, z = quat.tolist() if isinstance(quat, np.ndarray) else quat
     yaw = yaw_of((w, x, y, z))
-    pitch = math.asin(float(np.clip(2 * (w * y - z * x), -1.0, 1.0)))
+    pitch = math.asin(clamp(2 * (w * y - z * x), -1.0, 1.0))
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     return yaw, pitch, roll
 
@@ -101,7 +102,7 @@ def tilt(quat: FloatArray) -> float:
     """Angle (rad) between the trunk's z axis and the world vertical."""
     _w, x, y, _ = quat.tolist() if isinstance(quat, np.ndarray) else quat
     cos_tilt = 1.0 - 2.0 * (x * x + y * y)
-    return math.acos(float(np.clip(cos_tilt, -1.0, 1.0)))
+    return math.acos(clamp(cos_tilt, -1.0, 1.0))
 
 
 def body_velocity(data: mujoco.MjData) -> tuple[FloatArray, FloatArray]:

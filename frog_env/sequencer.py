@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 
 from frog_env.checks import check_fields
 from frog_env.constants import HIP_X, LEG_INDEX, LEGS, N_LEGS, PAPER_SEQUENCE
+from frog_env.scalar import clamp
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -148,7 +149,7 @@ def trunk_needed(footholds: FloatArray, cfg: SequencerConfig) -> FloatArray:
 
 def trunk_speed(trunk_x: float, needed: float, cfg: SequencerConfig) -> float:
     """Commanded trunk speed (m/s) that closes the shortfall ``needed - trunk_x``."""
-    return float(np.clip(cfg.trunk_gain * (needed - trunk_x), 0.0, cfg.max_trunk_speed))
+    return clamp(cfg.trunk_gain * (needed - trunk_x), 0.0, cfg.max_trunk_speed)
 
 
 def trunk_band_high(feet_x: FloatArray, bearing: BoolArray, cfg: SequencerConfig) -> float:

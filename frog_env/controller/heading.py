@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from frog_env import constants as C
 from frog_env.checks import check_fields, check_non_negative
+from frog_env.scalar import clamp
 
 from .sensors import Sensors
 
@@ -80,15 +81,13 @@ class Heading:
         ``trot_heading_gain`` and ``trot_max_heading_step``."""
         cfg = self.cfg
         yaw = sensors.yaw
-        yaw_des = float(
-            np.clip(-cfg.lateral_gain * sensors.trunk_y, -MAX_YAW_TARGET, MAX_YAW_TARGET)
-        )
+        yaw_des = clamp(-cfg.lateral_gain * sensors.trunk_y, -MAX_YAW_TARGET, MAX_YAW_TARGET)
         track_width = abs(C.TRACK_Y[0] - C.TRACK_Y[1])
         if walk_period:
             gain, limit = cfg.heading_gain, cfg.max_heading_step
         else:
             gain, limit = cfg.trot_heading_gain, cfg.trot_max_heading_step
         diff = gain * (yaw - yaw_des) * track_width
-        half = float(np.clip(0.5 * diff, -limit, limit))
+        half = clamp(0.5 * diff, -limit, limit)
         self.steer = SIDE * half
         return self.steer

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from frog_env import constants as C
 from frog_env import libm
 from frog_env.checks import check_fields, check_non_negative
+from frog_env.scalar import clamp
 
 from .map_view import MapView
 from .oscillator import GaitCPG
@@ -197,7 +198,7 @@ class StanceSweep:
             tm[leg] = planned_theta_minus
         else:
             L = cfg.amplitude.leg_length
-            self.angle[leg] = float(libm.asin(np.clip(landing / L, -1.0, 1.0)))
+            self.angle[leg] = float(libm.asin(clamp(landing / L, -1.0, 1.0)))
         self.theta_minus = tm
 
     @staticmethod
@@ -236,7 +237,7 @@ class StanceSweep:
         if not sweeping.any():
             return 1.0
         room = float(np.min(self.angle[sweeping])) + cfg.amplitude.max_amplitude
-        return float(np.clip(room / cfg.stance.stance_brake, 0.0, 1.0))
+        return clamp(room / cfg.stance.stance_brake, 0.0, 1.0)
 
     def seek_ground(self, sensors: Sensors) -> None:
         """Extension: a foot that should carry load (velocity stance) but hangs in the air
@@ -299,8 +300,8 @@ class StanceSweep:
         self._steer_acc = np.where(stance, self._steer_acc + rate * self.dt, 0.0)
         x = sensors.trunk_x
         lag = cfg.stance.stop_anchor_lag if stopping else cfg.stance.anchor_lag
-        self.x_des = float(
-            np.clip(self.x_des + max(v_cmd, 0.0) * self.dt, x - lag, x + cfg.stance.anchor_lead)
+        self.x_des = clamp(
+            self.x_des + max(v_cmd, 0.0) * self.dt, x - lag, x + cfg.stance.anchor_lead
         )
         hip_des = hips + (self.x_des - x) + self._steer_acc
         # A pending foot bears nothing: it is placed over its anchor from the measured hip.

@@ -21,6 +21,7 @@ from frog_env import constants as C
 from frog_env import libm
 from frog_env.amplitude import Amplitudes
 from frog_env.checks import check_fields, check_non_negative
+from frog_env.scalar import clamp
 
 from .map_view import MapView
 from .oscillator import GaitCPG
@@ -187,11 +188,11 @@ class SwingRetarget:
             target = self.footholds[i] if not stopping else self.stop_foothold(int(i), hip_td, view)
             self.targets[i] = target
             nominal = L * np.sin(planned.theta_plus[i]) - planned.u[i]
-            offset = nominal + float(np.clip(target - hip_td - nominal, -lim_c, lim_c))
+            offset = nominal + clamp(target - hip_td - nominal, -lim_c, lim_c)
             ratio = offset / L
             if abs(ratio) > lim:
                 self.clip_events += 1
-            ratio = float(np.clip(ratio, -lim, lim))
+            ratio = clamp(ratio, -lim, lim)
             if ratio >= 0:
                 tp[i], u[i] = libm.asin(ratio), 0.0
             else:

@@ -12,9 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from frog_env.checks import check_fields, check_non_negative
+from frog_env.scalar import clamp
 
 if TYPE_CHECKING:
     from .config import ControllerConfig
@@ -87,9 +86,9 @@ class TrunkCommand:
         cfg = self.cfg
         if not stopping:
             self.x_ref += self.H / period * self.dt
-        lag = float(np.clip(self.x_ref - trunk_x, -cfg.max_body_error, cfg.max_body_error))
+        lag = clamp(self.x_ref - trunk_x, -cfg.max_body_error, cfg.max_body_error)
         v = self.H / period + cfg.body_gain * lag
-        self.v_cmd = 0.0 if stopping else float(np.clip(v, 0.0, cfg.max_body_speed))
+        self.v_cmd = 0.0 if stopping else clamp(v, 0.0, cfg.max_body_speed)
         return self.v_cmd
 
     def limit(self, v_cmd: float, walk_period: bool, brake: float) -> None:
@@ -98,7 +97,7 @@ class TrunkCommand:
         cfg = self.cfg
         if cfg.max_trunk_accel > 0.0 and walk_period:
             dv = cfg.max_trunk_accel * self.dt
-            v_cmd = float(np.clip(v_cmd, self._v_prev - dv, self._v_prev + dv))
+            v_cmd = clamp(v_cmd, self._v_prev - dv, self._v_prev + dv)
         if brake != 1.0:
             v_cmd *= brake
         self.v_cmd = v_cmd
