@@ -7,7 +7,7 @@ Usage (from the repo root)::
     python -m baselines.evaluate --policy runs/NAME/model.zip --suite dense --episodes 50
     python -m baselines.evaluate --policy scripted --layout a.json b.json --plot --video
     python -m baselines.evaluate ... --workers 8 --backend ray [--ray-address HOST:PORT]
-    python -m baselines.evaluate ... --robots 8   # 8 episodes per worker at once, lockstep
+    python -m baselines.evaluate ... --robots 1   # one episode per worker at a time
     python -m baselines.evaluate ... --resume results.json     # after a Ctrl-C
 
 Episode ``k < N`` of a suite runs layout ``index = seed + k`` of the split (see
@@ -79,6 +79,9 @@ EXIT_NOT_WRITTEN: Final = 1
 episode failed (the finished ones written, partial)."""
 MAX_ROBOTS: Final = 64
 """Most episodes a worker runs at once (``--robots``)."""
+DEFAULT_ROBOTS: Final = 8
+"""``--robots`` when not given: in lockstep, 8 robots cost about half as much CPU per
+episode as one at a time (``docs/design.md``, section 7), with the same figures."""
 IDENTITY_KEYS: Final = ("suites", "episodes", "seed", "split", "indices", "source_digest")
 """The ``config`` entries a resumed run must share with its partial file (with the policy)."""
 
@@ -437,7 +440,10 @@ def run_plan(
     bar = _Progress(len(todo), plan.policy.name, progress)
     started = time.perf_counter()
     stopped: BaseException | None = None
-    chunks = _chunks(plan.tasks, todo, robots)
+    # No more robots per chunk than keep every worker busy: 3 episodes on 2 workers run as
+    # 2 + 1, not 3 + 0 (the figures do not depend on how the episodes are grouped).
+    per_worker = -(-len(todo) // max(workers, 1))
+    chunks = _chunks(plan.tasks, todo, robots if inline else max(1, min(robots, per_worker)))
     stopped = _run_chunks(
         plan, chunks, results, bar, inline, payload, workers, backend, ray_address
     )
@@ -742,11 +748,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--robots",
         type=cli.bounded_int(1, MAX_ROBOTS),
-        default=1,
+        default=DEFAULT_ROBOTS,
         metavar="K",
         help="episodes each worker runs at once, in lockstep: the controller ids batch "
         "their CPG and joint-target work across them (speed: docs/design.md); every "
-        "episode's figures are those of a run one at a time (default 1)",
+        f"episode's figures are those of a run one at a time (default {DEFAULT_ROBOTS}; 1: "
+        "one at a time)",
     )
     p.add_argument(
         "--out",

@@ -566,7 +566,7 @@ def test_ctrl_c_writes_a_partial_file_and_resume_completes_it(
     monkeypatch.setattr(ev, "_worker_run", interrupted_run)
     part = tmp_path / "part.json"
     capsys.readouterr()
-    assert main(_cli(layouts, part)) == ev.EXIT_INTERRUPTED
+    assert main(_cli(layouts, part, "--robots", "1")) == ev.EXIT_INTERRUPTED
     assert f"--resume {part}" in capsys.readouterr().err
     partial = load_results(part)
     assert partial["config"]["partial"] is True
@@ -610,7 +610,7 @@ def test_a_failing_episode_keeps_the_finished_ones(
     monkeypatch.setattr(ev, "_worker_run", failing_run)
     out = tmp_path / "r.json"
     capsys.readouterr()
-    assert main(_cli(layouts, out)) == ev.EXIT_NOT_WRITTEN
+    assert main(_cli(layouts, out, "--robots", "1")) == ev.EXIT_NOT_WRITTEN
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: RuntimeError: the policy broke; wrote")
     data = load_results(out)
@@ -618,7 +618,7 @@ def test_a_failing_episode_keeps_the_finished_ones(
     calls.clear()
     calls.append(1)  # the first episode fails now: nothing new, the file stays as it was
     before = out.read_bytes()
-    assert main(_cli(layouts, out)) == ev.EXIT_NOT_WRITTEN
+    assert main(_cli(layouts, out, "--robots", "1")) == ev.EXIT_NOT_WRITTEN
     assert "no episode finished" in capsys.readouterr().err and out.read_bytes() == before
 
 
@@ -854,16 +854,18 @@ def _ignores_sigint(pid: int) -> bool:
     return bool(mask >> (signal.SIGINT - 1) & 1)
 
 
-def _start_two_workers(out: Path, episodes: int, max_time: float, settle: float) -> Any:
-    """``evaluate --workers 2`` in a session of its own, ``settle`` s after both workers
-    are set up (their SIGINT ignored: the parent handles Ctrl-C)."""
+def _start_two_workers(
+    out: Path, episodes: int, max_time: float, settle: float, robots: int = 1
+) -> Any:
+    """``evaluate --workers 2 --robots robots`` in a session of its own, ``settle`` s after
+    both workers are set up (their SIGINT ignored: the parent handles Ctrl-C)."""
     import subprocess
     import time
 
     pytest.importorskip("baselines.backends", reason="the worker pool of baselines.backends")
 
     argv = ["--suite", "flat", "--episodes", str(episodes), "--max-time", str(max_time)]
-    argv += ["--workers", "2"]
+    argv += ["--workers", "2", "--robots", str(robots)]
     proc = subprocess.Popen(
         [sys.executable, "-m", "baselines.evaluate", *argv, "--no-progress", "--out", str(out)],
         cwd=ROOT,
@@ -886,12 +888,17 @@ def _start_two_workers(out: Path, episodes: int, max_time: float, settle: float)
 
 
 @pytest.mark.slow
-def test_ctrl_c_with_two_workers_stops_them_and_writes_what_finished(tmp_path: Path) -> None:
+@pytest.mark.parametrize("robots, episodes", [(1, 400), (8, 2000)])
+def test_ctrl_c_with_two_workers_stops_them_and_writes_what_finished(
+    tmp_path: Path, robots: int, episodes: int
+) -> None:
+    """One episode per worker at a time, and eight in lockstep; more episodes than either
+    finishes before the Ctrl-C."""
     import os
     import signal
 
     out = tmp_path / "r.json"
-    proc = _start_two_workers(out, episodes=40, max_time=4.0, settle=6.0)  # short episodes
+    proc = _start_two_workers(out, episodes, max_time=4.0, settle=6.0, robots=robots)
     os.killpg(proc.pid, signal.SIGINT)  # what the terminal's Ctrl-C does
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
@@ -904,7 +911,7 @@ def test_ctrl_c_with_two_workers_stops_them_and_writes_what_finished(tmp_path: P
     data = load_results(out)
     assert data["config"]["partial"] is True
     done = [e["index"] for e in data["episodes"]]
-    assert sorted(done + data["config"]["missing"]["flat"]) == list(range(40))
+    assert sorted(done + data["config"]["missing"]["flat"]) == list(range(episodes))
 
 
 @pytest.mark.slow
@@ -932,7 +939,7 @@ def test_robots_in_lockstep_give_every_episode_the_figures_of_a_run_one_at_a_tim
     inline and in two workers: episode for episode the one-at-a-time run (wall time apart)."""
     layouts = _three_layouts(tmp_path)
     one, two = tmp_path / "one.json", tmp_path / "two.json"
-    assert main(_cli(layouts, one)) == 0
+    assert main(_cli(layouts, one, "--robots", "1")) == 0
     assert main(_cli(layouts, two, "--robots", "2", "--workers", str(workers))) == 0
     a, b = load_results(one), load_results(two)
     assert _episodes(a) == _episodes(b) and a["summary"] == b["summary"]
@@ -961,3 +968,30 @@ def test_ctrl_c_in_lockstep_keeps_the_episodes_that_finished(
     kept = [e["index"] for e in partial["episodes"]]
     assert kept and set(kept) <= {0, 1}  # the three corridors are alike: 0 and 1 end together
     assert partial["config"]["missing"] == {"layouts": sorted({0, 1, 2} - set(kept))}
+
+
+def test_a_failing_episode_in_lockstep_keeps_the_finished_ones(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: Any
+) -> None:
+    """The default path (robots in lockstep, inline): an episode that raises is named in one
+    line, the episodes that had ended are written, the failed one is missing."""
+    import baselines.evaluate as ev
+    import baselines.rollout as rollout
+
+    real = rollout.episode_steps
+
+    def steps(env: Any, policy: Any, suite: Any, index: int, split: str = "test") -> Any:
+        if index == 2:
+            raise RuntimeError("the policy broke")
+        return real(env, policy, suite, index, split)
+
+    monkeypatch.setattr(rollout, "episode_steps", steps)
+    out = tmp_path / "r.json"
+    capsys.readouterr()
+    assert main(_cli(_three_layouts(tmp_path), out, "--robots", "2")) == ev.EXIT_NOT_WRITTEN
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "RuntimeError: the policy broke" in err[0]
+    data = load_results(out)
+    kept = [e["index"] for e in data["episodes"]]
+    assert kept and 2 not in kept
+    assert data["config"]["missing"] == {"layouts": sorted({0, 1, 2} - set(kept))}
