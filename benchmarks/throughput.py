@@ -8,9 +8,9 @@ count; PPO's torch runs on one thread, as in ``train/ppo.py``):
   ``FrogCrossFoothold-v0``) on the dense suite's test layouts ``0 .. episodes - 1`` in turn;
   resets are timed apart (``reset_cpu_s``);
 * ``scripted.batch``: the same for N robots (``--robots``, 32) at once, through the native
-  vector env, whose robots step in lockstep with their CPG work batched (``mode``); its rate
-  is robot-seconds (simulated seconds summed over the robots) per CPU second. N = 1 runs
-  the same vector env with one robot;
+  vector env, whose robots step in lockstep with their CPG and joint-target work batched
+  (``mode``); its rate is robot-seconds (simulated seconds summed over the robots) per CPU
+  second. N = 1 runs the same vector env with one robot;
 * ``ant``: ``env.step`` of Gymnasium's ``Ant-v5`` with uniform random actions;
 * ``ppo``: SB3 PPO ``learn()`` on a ``DummyVecEnv`` of two foothold envs (dense suite's
   settings, generated layouts), rollout collection, resets and updates together: samples
@@ -68,9 +68,9 @@ N_MODE: Final = "lockstep"
 """How the N-robot figure is made: the native vector env, robots in lockstep."""
 N_MODE_NOTE: Final = (
     "the native vector env of FrogCrossFoothold-v0: N robots in one process, each robot's "
-    "controller Python on its own, the CPG integration and look-ahead of all robots batched "
-    "per control step (frog_env.lockstep); physics, joint targets, inverse dynamics and the "
-    "other stages still per robot"
+    "controller Python on its own, the CPG integration, its look-ahead and the joint targets "
+    "of all robots batched per control step (frog_env.lockstep); physics, inverse dynamics "
+    "and the other stages still per robot"
 )
 
 
@@ -104,7 +104,8 @@ class Rounds:
 class ScriptedRobots:
     """N scripted robots on a suite's test layouts, stepped together: one native vector env
     (``gym.make_vec(..., vectorization_mode="vector_entry_point")``, autoreset disabled),
-    whose robots run in lockstep with their CPG work batched (:mod:`frog_env.lockstep`)."""
+    whose robots run in lockstep with their CPG and joint-target work batched
+    (:mod:`frog_env.lockstep`)."""
 
     def __init__(self, n: int, suite: Suite, episodes: int) -> None:
         self.policy = ScriptedPolicy()
