@@ -442,7 +442,7 @@ def run_plan(
     stopped: BaseException | None = None
     # No more robots per chunk than keep every worker busy: 3 episodes on 2 workers run as
     # 2 + 1, not 3 + 0 (the figures do not depend on how the episodes are grouped).
-    per_worker = -(-len(todo) // max(workers, 1))
+    per_worker = -(-len(todo) // workers)  # workers >= 1: checked above
     chunks = _chunks(plan.tasks, todo, robots if inline else max(1, min(robots, per_worker)))
     stopped = _run_chunks(
         plan, chunks, results, bar, inline, payload, workers, backend, ray_address

@@ -29,34 +29,31 @@ from baselines.policies import load_policy
 from baselines.results_io import atomic_write_json, check_writable, load_results
 from baselines.rollout import make_env, run_episode
 from baselines.suites import get_suite
+from benchmarks.control_steps import each_control_step
 
 SATURATED = 0.999
 """A force at or above this share of the torque limit counts as saturated."""
 HIPS, KNEES = slice(0, 8, 2), slice(1, 8, 2)
-"""Actuator columns of the hips and the knees (JOINT_NAMES order: hip, knee per leg)."""
+"""The hips and the knees among the actuators in ``JOINT_NAMES`` order (hip, knee per leg)."""
 
 
 def episode_saturation(
     env: Any, policy: Any, suite: Any, index: int, split: str, tail: float
 ) -> dict[str, Any]:
     """One episode rerun; its outcome and saturated shares (whole episode and last ``tail``
-    s), recorded after every control step by wrapping this env's ``sim.step_tuple``."""
+    s), recorded after every control step (:func:`benchmarks.control_steps.each_control_step`)."""
     sim = env.unwrapped.sim
+    acts = sim.ids.actuators  # JOINT_NAMES order
     rows: list[tuple[float, bool, bool]] = []
-    step_tuple = sim.step_tuple
 
-    def recording(ctrl: Any) -> Any:
-        result = step_tuple(ctrl)
-        limit = sim.model.actuator_forcerange[:, 1]
-        sat = np.abs(sim.data.actuator_force) >= SATURATED * limit
+    def record(ctrl: Any, result: Any) -> None:
+        del ctrl, result
+        limit = sim.model.actuator_forcerange[acts, 1]  # the episode's (weak: scaled)
+        sat = np.abs(sim.data.actuator_force[acts]) >= SATURATED * limit
         rows.append((float(sim.data.time), bool(sat[HIPS].any()), bool(sat[KNEES].any())))
-        return result
 
-    sim.step_tuple = recording  # type: ignore[method-assign]  # this instance only
-    try:
+    with each_control_step(sim, record):
         figures = run_episode(env, policy, suite, index, split)
-    finally:
-        del sim.step_tuple
     t = np.array([r[0] for r in rows])
     hip = np.array([r[1] for r in rows])
     knee = np.array([r[2] for r in rows])

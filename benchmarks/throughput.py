@@ -55,6 +55,7 @@ from baselines.provenance import code_source, machine, versions
 from baselines.results_io import atomic_write_json, check_writable
 from baselines.rollout import env_kwargs_for, make_env
 from baselines.suites import DENSE, Suite
+from benchmarks.control_steps import each_control_step
 from benchmarks.step_rate import ANT_ID, CLOCKS
 
 ROBOTS: Final = 32
@@ -188,17 +189,11 @@ class PhysicsReplay:
         self.start = np.empty(mujoco.mj_stateSize(self.model, spec))
         mujoco.mj_getState(self.model, self.data, self.start, spec)
         ctrls: list[NDArray[np.float64]] = []
-        step_tuple = sim.step_tuple
-
-        def recording(ctrl: Any) -> Any:
-            ctrls.append(np.array(ctrl, dtype=np.float64))
-            return step_tuple(ctrl)
-
-        sim.step_tuple = recording  # type: ignore[method-assign]  # this instance only
-        while float(self.data.time) < max_time:
-            obs, _, terminated, truncated, _ = env.step(policy.act(obs))
-            if terminated or truncated:
-                break
+        with each_control_step(sim, lambda ctrl, _: ctrls.append(np.array(ctrl, np.float64))):
+            while float(self.data.time) < max_time:
+                obs, _, terminated, truncated, _ = env.step(policy.act(obs))
+                if terminated or truncated:
+                    break
         self.ctrls = np.stack(ctrls)
         self.env = env
         end = self.data.qpos.copy()

@@ -39,6 +39,7 @@ from baselines.policies import Policy, load_policy
 from baselines.results_io import atomic_write_json, load_results
 from baselines.rollout import make_env, run_episode
 from baselines.suites import get_suite
+from benchmarks.control_steps import each_control_step
 from frog_env.constants import HIP_X, LEGS
 from frog_env.planner import PlannerConfig
 from frog_env.sim import Touchdown, points_in_rectangles
@@ -104,13 +105,12 @@ def first_touch(episode: dict[str, Any], policy: Policy) -> ZoneTouch | None:
     env = make_env(policy, suite)
     base = env.unwrapped
     touches: list[tuple[Touchdown, float, float]] = []
-    step = base.sim.step_tuple
     feet = base.sim.ids.foot_sites
     peak = np.full(len(LEGS), -np.inf)  # highest foot z since each leg's last touchdown
     landing = np.full(len(LEGS), np.nan)  # x of each leg's last touchdown from a swing
 
-    def spy(ctrl: Any) -> Any:
-        out = step(ctrl)
+    def spy(ctrl: Any, out: Any) -> None:
+        del ctrl
         z = base.data.site_xpos[feet, 2]
         np.maximum(peak, z, out=peak)
         for td in out[0]:
@@ -121,11 +121,10 @@ def first_touch(episode: dict[str, Any], policy: Policy) -> ZoneTouch | None:
             if td.in_zone:
                 touches.append((td, rise, float(landing[i])))
             peak[i] = z[i]
-        return out
 
-    base.sim.step_tuple = spy
     try:
-        result = run_episode(env, policy, suite, int(episode["index"]), episode["split"])
+        with each_control_step(base.sim, spy):
+            result = run_episode(env, policy, suite, int(episode["index"]), episode["split"])
     finally:
         env.close()
     if not touches:
