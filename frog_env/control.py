@@ -25,8 +25,8 @@ This is the only controller stage that imports MuJoCo.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -53,49 +53,73 @@ class ControlConfig:
         check_fields(self)
 
 
-def _as_slice(dofs: NDArray[np.intp]) -> slice | NDArray[np.intp]:
-    """A leg's two dof indices as a slice if they are consecutive (a view, no copy: the
-    same numbers reach the same matrix products), else as they are."""
-    a, b = (int(d) for d in dofs)
-    return slice(a, b + 1) if b == a + 1 else dofs
-
-
-def _block(dofs: slice | NDArray[np.intp]) -> tuple[Any, ...]:
-    """The index of a leg's block of the joint-space inertia M."""
-    return (dofs, dofs) if isinstance(dofs, slice) else np.ix_(dofs, dofs)
-
-
 class InverseDynamics:
-    """Stance and swing sub-models of each leg, evaluated on the live MuJoCo state."""
+    """Stance and swing sub-models of each leg, evaluated on the live MuJoCo state (one
+    robot's model and buffers; :func:`feedforward_torques` evaluates a batch of them)."""
 
     def __init__(self, model: mujoco.MjModel, ids: RobotIds):
         self.model = model
         self.ids = ids
         self.trunk_mass = float(model.body_mass[ids.trunk])
-        self._jac = np.zeros((3, model.nv))
-        self._M = np.zeros((model.nv, model.nv))
-        self._dofs = [_as_slice(ids.joint_dof[2 * i : 2 * i + 2]) for i in range(C.N_LEGS)]
-        self._blocks = [_block(dofs) for dofs in self._dofs]  # each leg's block of M
+        self.dofs = np.asarray(ids.joint_dof, dtype=np.intp).reshape(C.N_LEGS, 2)
+        """Each leg's (hip, knee) dof indices, (4, 2)."""
+        self.sites = [int(s) for s in ids.foot_sites]
 
     def torques(
         self, data: mujoco.MjData, qdd_des: FloatArray, stance: NDArray[np.bool_]
     ) -> FloatArray:
-        """Feed-forward torques (N m, JOINT_NAMES order) for the desired joint accelerations."""
-        m, ids = self.model, self.ids
-        mujoco.mj_fullM(m, data, self._M)
-        bias = data.qfrc_bias
-        n_stance = max(int(np.count_nonzero(stance)), 1)
-        share = self.trunk_mass / n_stance
-        tau = np.empty(2 * C.N_LEGS)
-        for i, (dofs, block) in enumerate(zip(self._dofs, self._blocks, strict=True)):
-            qdd = qdd_des[2 * i : 2 * i + 2]
-            t = self._M[block] @ qdd + bias[dofs]
-            if stance[i]:
-                mujoco.mj_jacSite(m, data, self._jac, None, int(ids.foot_sites[i]))
-                J = self._jac[:, dofs]
-                t = t - J.T @ (share * GRAVITY_UP)
-            tau[2 * i : 2 * i + 2] = t
-        return tau
+        """Feed-forward torques (N m, JOINT_NAMES order) for the desired joint accelerations:
+        :func:`feedforward_torques` of this robot alone."""
+        qdd = np.asarray(qdd_des, dtype=np.float64)[None]
+        return feedforward_torques([self], [data], qdd, np.asarray(stance)[None])[0]
+
+
+_LEGS = np.arange(C.N_LEGS)
+
+
+def feedforward_torques(
+    models: Sequence[InverseDynamics],
+    datas: Sequence[mujoco.MjData],
+    qdd_des: FloatArray,
+    stance: NDArray[np.bool_],
+) -> FloatArray:
+    """Feed-forward torques (N m, (n, 8)) of ``n`` robots with the same number of dofs:
+    robot ``k``'s ``models[k]`` on ``datas[k]``, desired accelerations ``qdd_des[k]`` (8,)
+    and stance legs ``stance[k]`` (4,) (module docstring: ``M_ll qdd_des + c_l``, minus
+    ``J^T m_share g_up`` on a stance leg).
+
+    MuJoCo fills each robot's inertia, bias forces and stance-foot Jacobians; the
+    products are one stacked ``matmul`` per term, which gives every robot the bits of a
+    2x2 (and 2x3) product of its own, so a robot's torques do not depend on the batch."""
+    n = len(models)
+    nv = models[0].model.nv
+    M = np.empty((n, nv, nv))
+    bias = np.empty((n, nv))
+    jac = np.zeros((n, C.N_LEGS, 3, nv))
+    share = np.empty(n)
+    for k, (idm, data, legs) in enumerate(zip(models, datas, stance.tolist(), strict=True)):
+        m = idm.model
+        mujoco.mj_fullM(m, data, M[k])
+        bias[k] = data.qfrc_bias
+        jac_k = jac[k]
+        count = 0
+        for i, down in enumerate(legs):
+            if down:
+                mujoco.mj_jacSite(m, data, jac_k[i], None, idm.sites[i])
+                count += 1
+        share[k] = idm.trunk_mass / max(count, 1)
+    dofs = np.stack([idm.dofs for idm in models])  # (n, 4, 2)
+    robots = np.arange(n)[:, None, None]
+    block = M[robots[..., None], dofs[..., :, None], dofs[..., None, :]]  # (n, 4, 2, 2)
+    qdd = np.asarray(qdd_des, dtype=np.float64).reshape(n, C.N_LEGS, 2, 1)
+    tau = (block @ qdd)[..., 0] + bias[robots, dofs]
+    if stance.any():
+        legs = _LEGS[None, :, None, None]
+        J = jac[robots[..., None], legs, np.arange(3)[:, None], dofs[:, :, None, :]]
+        up = (share[:, None] * GRAVITY_UP)[:, None, :, None]  # (n, 1, 3, 1)
+        carried = (J.swapaxes(-1, -2) @ up)[..., 0]  # (n, 4, 2)
+        tau = np.where(stance[..., None], tau - carried, tau)
+    return tau.reshape(n, 2 * C.N_LEGS)
 
 
 def actuator_command(
@@ -106,9 +130,47 @@ def actuator_command(
     cfg: ControlConfig,
 ) -> FloatArray:
     """``ctrl = q_des + (tau_ff + kv qdot_des) / kp`` (see the module docstring)."""
+    return actuator_commands(q_des, qd_des, tau_ff, ids.kp, ids.kv, cfg)
+
+
+def actuator_commands(
+    q_des: FloatArray,
+    qd_des: FloatArray,
+    tau_ff: FloatArray,
+    kp: FloatArray,
+    kv: FloatArray,
+    cfg: ControlConfig,
+) -> FloatArray:
+    """:func:`actuator_command` elementwise over rows of robots ((..., 8) arrays)."""
     extra = np.zeros_like(q_des)
     if cfg.feedforward:
         extra = extra + tau_ff
     if cfg.velocity_feedforward:
-        extra = extra + ids.kv * qd_des
-    return q_des + extra / ids.kp
+        extra = extra + kv * qd_des
+    return q_des + extra / kp
+
+
+def commands(
+    models: Sequence[InverseDynamics],
+    datas: Sequence[mujoco.MjData],
+    targets: FloatArray,
+    dt: FloatArray,
+    stance: NDArray[np.bool_],
+    kp: FloatArray,
+    kv: FloatArray,
+    cfg: ControlConfig,
+) -> FloatArray:
+    """Actuator commands (ctrl, (n, 8)) of ``n`` robots from their joint targets one
+    control step back, now and one step ahead (``targets`` (n, 3, 8), rad): the central
+    differences over each robot's ``dt`` ((n, 1), s) are the desired velocity and
+    acceleration, the latter through :func:`feedforward_torques` with the ``stance`` legs
+    (n, 4), then :func:`actuator_commands`. Elementwise per robot but for the torques'
+    products (which keep each robot's bits as well)."""
+    q_prev, q_des, q_next = targets[:, 0], targets[:, 1], targets[:, 2]
+    qd_des = (q_next - q_prev) / (2 * dt)
+    if cfg.feedforward:
+        qdd_des = (q_next - 2 * q_des + q_prev) / (dt * dt)
+        tau = feedforward_torques(models, datas, qdd_des, stance)
+    else:
+        tau = np.zeros_like(q_des)
+    return actuator_commands(q_des, qd_des, tau, kp, kv, cfg)

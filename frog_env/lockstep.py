@@ -1,11 +1,13 @@
 """Robots in lockstep: the array work of a control step, served for one robot or a batch.
 
-A control step asks the array stages for three things: integrate the oscillators over the
+A control step asks the array stages for four things: integrate the oscillators over the
 step (:class:`CPGStep`, in the controller's ``advance``), look one step ahead for the
-feed-forward (:class:`CPGPeek`) and turn the oscillator states now and ahead into joint
-targets (:class:`JointTargets`, both in the actuation). The controller and the envs are
-written as generators that *yield* these requests where they need them and receive the
-answer (``None`` for a step, the look-ahead state for a peek, the targets). Nothing else
+feed-forward (:class:`CPGPeek`), turn the oscillator states now and ahead into joint
+targets (:class:`JointTargets`) and those into actuator commands, PD plus the
+inverse-dynamics feed-forward (:class:`Command`; these three in the actuation). The
+controller and the envs are written as generators that *yield* these requests where they
+need them and receive the answer (``None`` for a step, the look-ahead state for a peek, the
+targets, the ctrl). Nothing else
 changes: between two requests each robot runs its own Python code, in its own order.
 
 * :func:`run_alone` serves one generator: one robot, one request at a time (what
@@ -13,15 +15,18 @@ changes: between two requests each robot runs its own Python code, in its own or
 * :func:`run_together` serves N generators: each round it collects the pending request
   of every robot and answers them with one batched call per kind
   (:func:`frog_env.cpg.step_together`, :func:`frog_env.cpg.peek_together`,
-  :func:`frog_env.joint_targets.joint_targets` over stacked rows), so the numpy calls of
-  eqs 1-5 are paid once per round instead of once per robot. :func:`run_queue` does the
+  :func:`frog_env.joint_targets.joint_targets` over stacked rows,
+  :func:`frog_env.control.commands`), so the numpy calls of eqs 1-5 and of the
+  feed-forward are paid once per round instead of once per robot (MuJoCo's inertia and
+  Jacobians are still read robot by robot). :func:`run_queue` does the
   same for a queue of jobs (whole episodes) in a fixed number of slots.
 * :func:`wrapped_step_requests` steps the innermost env of a wrapper chain in lockstep and
   replays its result through the wrappers' own ``step``.
 
-The CPG and the joint targets were about 55 % of a scripted control step's CPU time
-(docs/design.md, section 2); the batched kernels are elementwise, so every robot gets the
-same bits as stepping it alone.
+The CPG, the joint targets and the inverse dynamics were about 60 % of a scripted control
+step's CPU time (docs/design.md, section 2); the batched kernels are elementwise or stacked
+products of each robot's own small matrices, so every robot gets the same bits as stepping
+it alone.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from frog_env.amplitude import AmplitudeConfig, Amplitudes
+from frog_env.control import ControlConfig, InverseDynamics, commands
 from frog_env.cpg import CPG, normalised, peek_together, step_together
 from frog_env.joint_targets import JointTargetConfig, joint_targets
 
@@ -74,7 +80,22 @@ class JointTargets:
     extension: FloatArray
 
 
-Request = CPGStep | CPGPeek | JointTargets
+@dataclass(frozen=True, slots=True)
+class Command:
+    """One robot's actuator command (ctrl, (8,)): PD plus the inverse-dynamics feed-forward
+    of its joint ``targets`` one step back, now and ahead ((3, 8) rad) over ``dt`` (s), with
+    its loaded ``stance`` legs (4,), on its MuJoCo ``data``
+    (:func:`frog_env.control.commands`)."""
+
+    id_model: InverseDynamics
+    data: Any
+    targets: FloatArray
+    dt: float
+    stance: NDArray[np.bool_]
+    cfg: ControlConfig
+
+
+Request = CPGStep | CPGPeek | JointTargets | Command
 Reply = FloatArray | None
 Steps = Generator[Request, Reply, T]
 """A computation that yields :data:`Request` s and returns a ``T``."""
@@ -90,17 +111,22 @@ def serve(requests: Sequence[Request]) -> list[Reply]:
             step_together((req.cpg,), req.dt, req.substeps)
         elif isinstance(req, CPGPeek):
             replies[0] = peek_together((req.cpg,), req.dt)[0]
+        elif isinstance(req, Command):
+            replies[0] = _commands_together([req])[0]
         else:
             replies[0] = _targets(req)
         return replies
     steps: dict[tuple[float, int], list[CPGStep]] = {}
     peeks: dict[float, list[int]] = {}
     targets: dict[tuple[AmplitudeConfig, JointTargetConfig], list[int]] = {}
+    ctrl: dict[tuple[ControlConfig, int], list[int]] = {}
     for i, req in enumerate(requests):
         if isinstance(req, CPGStep):
             steps.setdefault((req.dt, req.substeps), []).append(req)
         elif isinstance(req, CPGPeek):
             peeks.setdefault(req.dt, []).append(i)
+        elif isinstance(req, Command):
+            ctrl.setdefault((req.cfg, req.id_model.model.nv), []).append(i)
         else:
             targets.setdefault((req.amp_cfg, req.cfg), []).append(i)
     for (dt, substeps), group in steps.items():
@@ -112,7 +138,27 @@ def serve(requests: Sequence[Request]) -> list[Reply]:
     for idx in targets.values():
         for i, q in zip(idx, _targets_together([requests[i] for i in idx]), strict=True):  # type: ignore[misc]
             replies[i] = q
+    for idx in ctrl.values():
+        for i, c in zip(idx, _commands_together([requests[i] for i in idx]), strict=True):  # type: ignore[misc]
+            replies[i] = c
     return replies
+
+
+def _commands_together(reqs: list[Command]) -> list[FloatArray]:
+    """The ctrl of :class:`Command` requests that share their control config and number
+    of dofs, as one batch."""
+    ids = [r.id_model.ids for r in reqs]
+    ctrl = commands(
+        [r.id_model for r in reqs],
+        [r.data for r in reqs],
+        np.stack([r.targets for r in reqs]),
+        np.array([[r.dt] for r in reqs]),
+        np.stack([r.stance for r in reqs]),
+        np.stack([i.kp for i in ids]),
+        np.stack([i.kv for i in ids]),
+        reqs[0].cfg,
+    )
+    return list(ctrl)
 
 
 def _targets(req: JointTargets) -> FloatArray:

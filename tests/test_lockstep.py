@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 from collections.abc import Generator
 from typing import Any
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -15,9 +17,11 @@ from hypothesis import strategies as st
 import frog_env  # noqa: F401
 from baselines.suites import get_suite
 from frog_env.amplitude import AmplitudeConfig, Amplitudes
+from frog_env.control import ControlConfig, actuator_command
 from frog_env.cpg import CPG, normalised
 from frog_env.joint_targets import JointTargetConfig, joint_targets
 from frog_env.lockstep import (
+    Command,
     CPGPeek,
     CPGStep,
     JointTargets,
@@ -139,6 +143,67 @@ def test_joint_targets_of_a_batch_are_each_robots_alone(k: int, seed: int, profi
         assert got.shape == (2, 8)
         for g, w in zip(got, rows, strict=True):
             assert g.tobytes() == w.tobytes()
+
+
+def _leg_by_leg_torques(idm: Any, data: Any, qdd: np.ndarray, stance: np.ndarray) -> np.ndarray:
+    """The feed-forward written per leg with its own 2x2 and 2x3 products (the module
+    docstring of frog_env.control)."""
+    m, nv = idm.model, idm.model.nv
+    M = np.zeros((nv, nv))
+    mujoco.mj_fullM(m, data, M)
+    share = idm.trunk_mass / max(int(stance.sum()), 1)
+    tau = np.empty(8)
+    for i in range(4):
+        a, b = idm.dofs[i]
+        t = M[a : b + 1, a : b + 1] @ qdd[2 * i : 2 * i + 2] + data.qfrc_bias[a : b + 1]
+        if stance[i]:
+            jac = np.zeros((3, nv))
+            mujoco.mj_jacSite(m, data, jac, None, idm.sites[i])
+            t = t - jac[:, a : b + 1].T @ (share * np.array([0.0, 0.0, 9.81]))
+        tau[2 * i : 2 * i + 2] = t
+    return tau
+
+
+@functools.cache
+def _command_env(suite: str, slot: int) -> Any:
+    """One env per (suite, slot), made once: a batch never holds one MjData twice."""
+    return gym.make("frog_env/FrogCrossFoothold-v0", **get_suite(suite).env_kwargs).unwrapped
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(1, 6), st.integers(0, 2**32 - 1))
+def test_commands_of_a_batch_are_each_robots_alone(k: int, seed: int) -> None:
+    """k robots (other payloads: other models; other poses, stance legs, targets, control
+    switches) served as one batch of Command requests: each gets the ctrl of its request
+    alone, which is the per-leg feed-forward folded into the PD command."""
+    rng = np.random.default_rng(seed)
+    reqs = []
+    for j in range(k):
+        env = _command_env(("dense", "payload", "weak")[j % 3], j)
+        env.reset(seed=int(rng.integers(1000)))
+        data = env.data
+        data.qpos[7:] += rng.uniform(-0.3, 0.3, 8)
+        data.qvel[:] = rng.uniform(-1.0, 1.0, data.qvel.shape)
+        mujoco.mj_forward(env.sim.model, data)
+        cfg = ControlConfig(
+            feedforward=bool(rng.random() < 0.8), velocity_feedforward=bool(rng.random() < 0.8)
+        )
+        stance = rng.random(4) < 0.6
+        targets = rng.uniform(-0.8, 0.8, (3, 8))
+        reqs.append(Command(env.controller.id_model, data, targets, 0.02, stance, cfg))
+    got = serve(reqs)
+    for req, ctrl in zip(reqs, got, strict=True):
+        assert ctrl.tobytes() == serve([req])[0].tobytes()
+        q_prev, q_des, q_next = req.targets
+        qdd = (q_next - 2 * q_des + q_prev) / (req.dt * req.dt)
+        tau = (
+            _leg_by_leg_torques(req.id_model, req.data, qdd, req.stance)
+            if req.cfg.feedforward
+            else np.zeros(8)
+        )
+        qd = (q_next - q_prev) / (2 * req.dt)
+        want = actuator_command(q_des, qd, tau, req.id_model.ids, req.cfg)
+        assert ctrl.tobytes() == want.tobytes()
 
 
 def test_run_queue_reuses_slots_and_returns_in_job_order() -> None:

@@ -22,7 +22,7 @@ from frog_env.amplitude import Amplitudes
 from frog_env.checks import check_fields, check_non_negative
 from frog_env.control import InverseDynamics, actuator_command
 from frog_env.joint_targets import joints_from_leg, leg_angles
-from frog_env.lockstep import CPGPeek, JointTargets, Steps
+from frog_env.lockstep import Command, CPGPeek, JointTargets, Steps
 
 from .oscillator import GaitCPG
 from .sensors import Sensors
@@ -162,17 +162,19 @@ class Actuation:
         assert both is not None
         q_des, q_next = both[0], both[1]
         q_prev = q_des if self._q_prev is None else self._q_prev
-        qd_des = (q_next - q_prev) / (2 * self.dt)
-        qdd_des = (q_next - 2 * q_des + q_prev) / (self.dt * self.dt)
         self._q_prev = q_des
-        stance = cpg.in_stance() & sensors.loaded
-        tau = (
-            self.id_model.torques(sensors.data, qdd_des, stance)
-            if self.cfg.control.feedforward
-            else np.zeros(8)
-        )
         self.last_q_des = q_des
-        return actuator_command(q_des, qd_des, tau, self.ids, self.cfg.control)
+        stance = cpg.in_stance() & sensors.loaded
+        ctrl = yield Command(
+            self.id_model,
+            sensors.data,
+            np.stack([q_prev, q_des, q_next]),
+            self.dt,
+            stance,
+            self.cfg.control,
+        )
+        assert ctrl is not None
+        return ctrl
 
     def halt(self) -> None:
         """The robot has halted: hold each leg at the angle it is commanded at now."""
