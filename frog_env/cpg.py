@@ -139,7 +139,7 @@ def phase_differences(offsets: ArrayLike) -> FloatArray:
     return 2.0 * np.pi * (o[None, :] - o[:, None])
 
 
-def frequency(y: ArrayLike, cfg: CPGConfig) -> FloatArray:
+def frequency(y: ArrayLike, cfg: CPGConfig | _Rows) -> FloatArray:
     """omega_i (rad/s) of eq 4: omega_stance/(exp(-b y)+1) + omega_swing/(exp(b y)+1).
 
     The logistic is evaluated as ``(1 + tanh(b y / 2)) / 2``, which never overflows.
@@ -170,7 +170,7 @@ class _Coupling:
     instead of in every RK4 stage, laid out so that one product and one sum over ``j`` give
     the coupling of every (leg, equation): row ``2 i + k`` of ``rot_x`` and ``rot_y`` holds
     row ``k`` of R(theta_ij) over ``j`` (k = 0: the x equation, 1: y), of ``gain`` K_ij
-    (zero on the diagonal)."""
+    (zero on the diagonal). (8, 4) arrays shared by a batch, or (k, 8, 4): one per CPG."""
 
     rot_x: FloatArray
     rot_y: FloatArray
@@ -192,9 +192,9 @@ _SWAP_SIGN = np.array([-1.0, 1.0])
 """(-omega y, +omega x) from omega (y, x): the rotation term of eqs 1-2."""
 
 
-def _derivative(s: FloatArray, c: _Coupling, cfg: CPGConfig) -> FloatArray:
-    """:func:`derivative` of a float64 batch of states, shape (k, n, 2): k CPGs that share
-    ``cfg`` and the coupling terms, in one set of numpy calls.
+def _derivative(s: FloatArray, c: _Coupling, cfg: CPGConfig | _Rows) -> FloatArray:
+    """:func:`derivative` of a float64 batch of states, shape (k, n, 2): k CPGs with shared
+    or per-CPG (stacked) coupling terms and parameters, in one set of numpy calls.
 
     Both equations at once; every element is computed with the same floating-point
     operations as writing eqs 1 and 2 out separately for one CPG (negation is exact), so a
@@ -219,7 +219,7 @@ def rk4_step(state: ArrayLike, theta: ArrayLike, cfg: CPGConfig, dt: float) -> F
     return _rk4_step(s[None], _Coupling.of(theta, cfg, len(s)), cfg, dt)[0]
 
 
-def _rk4_step(s: FloatArray, c: _Coupling, cfg: CPGConfig, dt: float) -> FloatArray:
+def _rk4_step(s: FloatArray, c: _Coupling, cfg: CPGConfig | _Rows, dt: float) -> FloatArray:
     """:func:`rk4_step` of a (k, n, 2) batch (elementwise: any batch size, same bits)."""
     k1 = _derivative(s, c, cfg)
     k2 = _derivative(s + 0.5 * dt * k1, c, cfg)
@@ -401,71 +401,87 @@ def _check_step(dt: float, substeps: int) -> None:
         raise ValueError(f"substeps must be >= 1, got {substeps}")
 
 
-def _batches(cpgs: Sequence[CPG]) -> list[list[int]]:
-    """Indices of ``cpgs`` grouped by :meth:`CPG.batch_key`, in first-seen order."""
+@dataclass(frozen=True, eq=False)
+class _Rows:
+    """The parameters of eqs 1-4 for a batch of CPGs with different configs, one row each
+    ((k, 1) arrays, read where :func:`_derivative` reads a :class:`CPGConfig`): the same
+    operations per element as a CPG's own config, so the same bits."""
+
+    alpha: FloatArray
+    mu: FloatArray
+    b: FloatArray
+    omega_stance: FloatArray
+    omega_swing: FloatArray
+
+    @classmethod
+    def of(cls, cfgs: Sequence[CPGConfig]) -> _Rows:
+        rows = np.array([[c.alpha, c.mu, c.b, c.omega_stance, c.omega_swing] for c in cfgs])
+        return cls(*(rows[:, j : j + 1] for j in range(5)))
+
+
+def _batch(cpgs: Sequence[CPG]) -> tuple[_Coupling, CPGConfig | _Rows]:
+    """The coupling terms and parameters of ``cpgs`` integrated as one (k, 4, 2) batch:
+    shared when every CPG has the same gait and config (:meth:`CPG.batch_key`), else
+    stacked per CPG ((k, 8, 4) coupling rows, :class:`_Rows`)."""
+    first = cpgs[0]
+    key = first.batch_key()
+    if len(cpgs) == 1 or all(c.batch_key() == key for c in cpgs):
+        return first._coupling(), first.cfg
+    shared: dict[tuple[str, CPGConfig], _Coupling] = {}
+    per = [shared.setdefault(c.batch_key(), c._coupling()) for c in cpgs]
+    coupling = _Coupling(
+        np.stack([c.rot_x for c in per]),
+        np.stack([c.rot_y for c in per]),
+        np.stack([c.gain for c in per]),
+    )
+    return coupling, _Rows.of([c.cfg for c in cpgs])
+
+
+def _stacked(cpgs: Sequence[CPG]) -> FloatArray:
     if len(cpgs) == 1:
-        return [[0]]
-    groups: dict[tuple[str, CPGConfig], list[int]] = {}
-    for i, cpg in enumerate(cpgs):
-        groups.setdefault(cpg.batch_key(), []).append(i)
-    return list(groups.values())
-
-
-def _stacked(cpgs: Sequence[CPG], members: list[int]) -> FloatArray:
-    if len(members) == 1:
-        return np.asarray(cpgs[members[0]].state, dtype=np.float64)[None]
-    return np.stack([cpgs[i].state for i in members]).astype(np.float64, copy=False)
+        return np.asarray(cpgs[0].state, dtype=np.float64)[None]
+    return np.stack([cpg.state for cpg in cpgs]).astype(np.float64, copy=False)
 
 
 def step_together(cpgs: Sequence[CPG], dt: float, substeps: int = 1) -> None:
-    """:meth:`CPG.step` of every CPG in ``cpgs``: those with the same gait and config are
-    integrated as one (k, 4, 2) batch, so the numpy calls per step do not grow with k.
+    """:meth:`CPG.step` of every CPG in ``cpgs``, integrated as one (k, 4, 2) batch (their
+    coupling terms and parameters stacked when gaits or configs differ), so the numpy calls
+    per step do not grow with k.
 
     Each CPG ends in exactly the state (bit for bit) and with the events it would have had
     stepped alone: the operations on its elements are the same, only the batch is wider.
     """
     _check_step(dt, substeps)
     h = dt / substeps
-    for members in _batches(cpgs):
-        first = cpgs[members[0]]
-        coupling, cfg = first._coupling(), first.cfg
-        s = _stacked(cpgs, members)
-        if len(members) == 1:
-            rate = np.asarray(first.phase_rate, dtype=np.float64)[None]
-        else:
-            rate = np.stack([cpgs[i].phase_rate for i in members])
-        rotating = rate != 0.0
-        some = bool(rotating.any())
-        rotating = rotating.any(axis=1) if some else rotating[:, 0]
-        every = some and bool(rotating.all())
-        stance = np.zeros(s.shape[:2], dtype=bool)
-        swing = np.zeros(s.shape[:2], dtype=bool)
-        for _ in range(substeps):
-            new = _rk4_step(s, coupling, cfg, h)
-            if every:
-                new = rotate(new, rate * h)
-            elif some:
-                new[rotating] = rotate(new[rotating], rate[rotating] * h)
-            st, sw = _crossings(s, new)
-            stance |= st
-            swing |= sw
-            s = new
-        for k, i in enumerate(members):
-            cpg = cpgs[i]
-            cpg.state = s[k]
-            cpg.time += dt
-            cpg.last_events = (stance[k], swing[k])
+    coupling, cfg = _batch(cpgs)
+    s = _stacked(cpgs)
+    if len(cpgs) == 1:
+        rate = np.asarray(cpgs[0].phase_rate, dtype=np.float64)[None]
+    else:
+        rate = np.stack([cpg.phase_rate for cpg in cpgs])
+    rotating = rate != 0.0
+    some = bool(rotating.any())
+    rotating = rotating.any(axis=1) if some else rotating[:, 0]
+    every = some and bool(rotating.all())
+    stance = np.zeros(s.shape[:2], dtype=bool)
+    swing = np.zeros(s.shape[:2], dtype=bool)
+    for _ in range(substeps):
+        new = _rk4_step(s, coupling, cfg, h)
+        if every:
+            new = rotate(new, rate * h)
+        elif some:
+            new[rotating] = rotate(new[rotating], rate[rotating] * h)
+        st, sw = _crossings(s, new)
+        stance |= st
+        swing |= sw
+        s = new
+    for k, cpg in enumerate(cpgs):
+        cpg.state = s[k]
+        cpg.time += dt
+        cpg.last_events = (stance[k], swing[k])
 
 
 def peek_together(cpgs: Sequence[CPG], dt: float) -> list[FloatArray]:
     """:meth:`CPG.peek` of every CPG in ``cpgs`` (batched as :func:`step_together`)."""
-    out: list[FloatArray] = [_EMPTY] * len(cpgs)
-    for members in _batches(cpgs):
-        first = cpgs[members[0]]
-        ahead = _rk4_step(_stacked(cpgs, members), first._coupling(), first.cfg, dt)
-        for k, i in enumerate(members):
-            out[i] = ahead[k]
-    return out
-
-
-_EMPTY = np.empty((0, 2))
+    coupling, cfg = _batch(cpgs)
+    return list(_rk4_step(_stacked(cpgs), coupling, cfg, dt))

@@ -416,6 +416,7 @@ cpg_specs = st.lists(
     st.tuples(
         st.sampled_from(sorted(GAIT_OFFSETS)),
         st.sampled_from([0.6, 0.8, 1.2]),  # period (s): a few configs, shared by some CPGs
+        st.sampled_from([0.5, 2.0]),  # coupling gain K (1/s)
         st.floats(0.0, 2 * math.pi),
         st.floats(0.7, 1.3),
         st.lists(st.sampled_from([0.0, 0.0, 1.5, -2.0]), min_size=4, max_size=4),
@@ -427,9 +428,13 @@ cpg_specs = st.lists(
 
 def _cpgs(specs: list) -> list[CPG]:
     out = []
-    configs = {p: CPGConfig.from_timing(p, 0.75) for p in (0.6, 0.8, 1.2)}
-    for gait, period, phase0, scale, rate in specs:
-        cpg = CPG(configs[period], gait, phase0=phase0)
+    configs = {
+        (p, k): CPGConfig.from_timing(p, 0.75, coupling=k)
+        for p in (0.6, 0.8, 1.2)
+        for k in (0.5, 2.0)
+    }
+    for gait, period, coupling, phase0, scale, rate in specs:
+        cpg = CPG(configs[period, coupling], gait, phase0=phase0)
         cpg.state = cpg.state * scale
         cpg.phase_rate = np.array(rate)
         out.append(cpg)
