@@ -8,6 +8,8 @@ step are then the same for all of them by construction. Only the inverse dynamic
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+from typing import Any, TypeVar
 
 import mujoco
 import numpy as np
@@ -18,6 +20,14 @@ from frog_env import robot
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+_Array = TypeVar("_Array", bound=NDArray[Any])
+
+
+def _read_only(a: _Array) -> _Array:
+    a.setflags(write=False)
+    return a
+
+
 FOOT_DOWN_HEIGHT = 0.015
 """A foot whose centre is within this (m) of its resting height counts as down."""
 
@@ -53,7 +63,7 @@ class Sensors:
         hips_x = robot.hip_positions(data, ids)[:, 0].copy()
         forces = robot.foot_forces(data, ids)
         for a in (quat, feet, hips_x, forces):
-            a.setflags(write=False)
+            _read_only(a)
         return cls(
             data=data,
             time=float(data.time),
@@ -75,17 +85,18 @@ class Sensors:
     def feet_x(self) -> FloatArray:
         return self.feet[:, 0]
 
-    @property
+    @cached_property
     def loaded(self) -> BoolArray:
-        """Feet whose touch sensor reads more than ``C.CONTACT_THRESHOLD``."""
-        return self.forces > C.CONTACT_THRESHOLD
+        """Feet whose touch sensor reads more than ``C.CONTACT_THRESHOLD`` (read-only,
+        computed once per snapshot: several stages ask)."""
+        return _read_only(self.forces > C.CONTACT_THRESHOLD)
 
-    @property
+    @cached_property
     def down(self) -> BoolArray:
         """Feet touching the ground (touch force, or within ``FOOT_DOWN_HEIGHT`` of it: in a
-        four-foot stance one foot often carries no load for a moment)."""
+        four-foot stance one foot often carries no load for a moment; read-only)."""
         z = self.feet[:, 2]
-        return self.loaded | (z < C.FOOT_RADIUS + FOOT_DOWN_HEIGHT)
+        return _read_only(self.loaded | (z < C.FOOT_RADIUS + FOOT_DOWN_HEIGHT))
 
     @property
     def yaw(self) -> float:
