@@ -61,9 +61,19 @@ class InverseDynamics:
         self.model = model
         self.ids = ids
         self.trunk_mass = float(model.body_mass[ids.trunk])
-        self.dofs = np.asarray(ids.joint_dof, dtype=np.intp).reshape(C.N_LEGS, 2)
+        nv = model.nv
+        dofs = np.asarray(ids.joint_dof, dtype=np.intp).reshape(C.N_LEGS, 2)
+        self.dofs = dofs
         """Each leg's (hip, knee) dof indices, (4, 2)."""
         self.sites = [int(s) for s in ids.foot_sites]
+        self.layout = (nv, dofs.tobytes())
+        """Robots with equal layouts are evaluated as one batch."""
+        self.block_index = dofs[:, :, None] * nv + dofs[:, None, :]
+        """Each leg's 2x2 block of the inertia, as flat indices into M (4, 2, 2)."""
+        legs = np.arange(C.N_LEGS)[:, None]
+        self.jac_z_index = (legs * 3 + 2) * nv + dofs
+        """The z row of each leg's foot Jacobian over its two dofs, as flat indices into
+        the legs' (4, 3, nv) Jacobians (4, 2)."""
 
     def torques(
         self, data: mujoco.MjData, qdd_des: FloatArray, stance: NDArray[np.bool_]
@@ -74,51 +84,47 @@ class InverseDynamics:
         return feedforward_torques([self], [data], qdd, np.asarray(stance)[None])[0]
 
 
-_LEGS = np.arange(C.N_LEGS)
-
-
 def feedforward_torques(
     models: Sequence[InverseDynamics],
     datas: Sequence[mujoco.MjData],
     qdd_des: FloatArray,
     stance: NDArray[np.bool_],
 ) -> FloatArray:
-    """Feed-forward torques (N m, (n, 8)) of ``n`` robots with the same number of dofs:
-    robot ``k``'s ``models[k]`` on ``datas[k]``, desired accelerations ``qdd_des[k]`` (8,)
-    and stance legs ``stance[k]`` (4,) (module docstring: ``M_ll qdd_des + c_l``, minus
-    ``J^T m_share g_up`` on a stance leg).
+    """Feed-forward torques (N m, (n, 8)) of ``n`` robots of one :attr:`~InverseDynamics.
+    layout`: robot ``k``'s ``models[k]`` on ``datas[k]``, desired accelerations
+    ``qdd_des[k]`` (8,) and stance legs ``stance[k]`` (4,) (module docstring:
+    ``M_ll qdd_des + c_l``, minus ``J^T m_share g_up`` on a stance leg).
 
-    MuJoCo fills each robot's inertia, bias forces and stance-foot Jacobians; the
-    products are one stacked ``matmul`` per term, which gives every robot the bits of a
-    2x2 (and 2x3) product of its own, so a robot's torques do not depend on the batch."""
-    n = len(models)
-    nv = models[0].model.nv
+    MuJoCo fills each robot's inertia, bias forces and stance-foot Jacobians. The inertia
+    products are one stacked ``matmul``, which gives every robot the bits of a 2x2 product
+    of its own, so a robot's torques do not depend on the batch; ``J^T m_share g_up`` is
+    the Jacobian's z row times ``m_share g`` (``g_up`` is vertical: the same bits as the
+    2x3 product), and zero on a swing leg, whose Jacobian is left at zero."""
+    n, first = len(models), models[0]
+    nv = first.model.nv
     M = np.empty((n, nv, nv))
     bias = np.empty((n, nv))
     jac = np.zeros((n, C.N_LEGS, 3, nv))
-    share = np.empty(n)
+    share = np.empty((n, 1, 1))
     for k, (idm, data, legs) in enumerate(zip(models, datas, stance.tolist(), strict=True)):
+        if idm.layout != first.layout:
+            raise ValueError(f"models[{k}] has another dof layout than models[0]")
         m = idm.model
         mujoco.mj_fullM(m, data, M[k])
         bias[k] = data.qfrc_bias
-        jac_k = jac[k]
         count = 0
         for i, down in enumerate(legs):
             if down:
-                mujoco.mj_jacSite(m, data, jac_k[i], None, idm.sites[i])
+                mujoco.mj_jacSite(m, data, jac[k, i], None, idm.sites[i])
                 count += 1
         share[k] = idm.trunk_mass / max(count, 1)
-    dofs = np.stack([idm.dofs for idm in models])  # (n, 4, 2)
-    robots = np.arange(n)[:, None, None]
-    block = M[robots[..., None], dofs[..., :, None], dofs[..., None, :]]  # (n, 4, 2, 2)
+    # np.take gives a C-contiguous (n, 4, 2, 2), whose stacked matmul takes BLAS's 2x2
+    # product for every block (a strided gather gave numpy's own loop: other bits).
+    block = np.take(M.reshape(n, nv * nv), first.block_index, axis=1)
     qdd = np.asarray(qdd_des, dtype=np.float64).reshape(n, C.N_LEGS, 2, 1)
-    tau = (block @ qdd)[..., 0] + bias[robots, dofs]
+    tau = (block @ qdd)[..., 0] + bias[:, first.dofs]
     if stance.any():
-        legs = _LEGS[None, :, None, None]
-        J = jac[robots[..., None], legs, np.arange(3)[:, None], dofs[:, :, None, :]]
-        up = (share[:, None] * GRAVITY_UP)[:, None, :, None]  # (n, 1, 3, 1)
-        carried = (J.swapaxes(-1, -2) @ up)[..., 0]  # (n, 4, 2)
-        tau = np.where(stance[..., None], tau - carried, tau)
+        tau = tau - jac.reshape(n, -1)[:, first.jac_z_index] * (share * GRAVITY_UP[2])
     return tau.reshape(n, 2 * C.N_LEGS)
 
 
@@ -153,20 +159,21 @@ def actuator_commands(
 def commands(
     models: Sequence[InverseDynamics],
     datas: Sequence[mujoco.MjData],
-    targets: FloatArray,
-    dt: FloatArray,
+    targets: tuple[FloatArray, FloatArray, FloatArray],
+    dt: FloatArray | float,
     stance: NDArray[np.bool_],
     kp: FloatArray,
     kv: FloatArray,
     cfg: ControlConfig,
 ) -> FloatArray:
     """Actuator commands (ctrl, (n, 8)) of ``n`` robots from their joint targets one
-    control step back, now and one step ahead (``targets`` (n, 3, 8), rad): the central
-    differences over each robot's ``dt`` ((n, 1), s) are the desired velocity and
-    acceleration, the latter through :func:`feedforward_torques` with the ``stance`` legs
-    (n, 4), then :func:`actuator_commands`. Elementwise per robot but for the torques'
-    products (which keep each robot's bits as well)."""
-    q_prev, q_des, q_next = targets[:, 0], targets[:, 1], targets[:, 2]
+    control step back, now and one step ahead (``targets``: three (n, 8) arrays, rad).
+    Their central differences over each robot's ``dt`` ((n, 1), or one float for all; s)
+    are the desired velocity and acceleration; the acceleration goes through
+    :func:`feedforward_torques` with the ``stance`` legs (n, 4), and
+    :func:`actuator_commands` folds the torques into ctrl. Elementwise per robot but for
+    the torques' products, which keep each robot's bits as well."""
+    q_prev, q_des, q_next = targets
     qd_des = (q_next - q_prev) / (2 * dt)
     if cfg.feedforward:
         qdd_des = (q_next - 2 * q_des + q_prev) / (dt * dt)

@@ -83,13 +83,15 @@ class JointTargets:
 @dataclass(frozen=True, slots=True)
 class Command:
     """One robot's actuator command (ctrl, (8,)): PD plus the inverse-dynamics feed-forward
-    of its joint ``targets`` one step back, now and ahead ((3, 8) rad) over ``dt`` (s), with
-    its loaded ``stance`` legs (4,), on its MuJoCo ``data``
-    (:func:`frog_env.control.commands`)."""
+    of its joint targets one step back, now and ahead (``q_prev``, ``q_des``, ``q_next``,
+    (8,) rad each) over ``dt`` (s), with its loaded ``stance`` legs (4,), on its MuJoCo
+    ``data`` (:func:`frog_env.control.commands`)."""
 
     id_model: InverseDynamics
     data: Any
-    targets: FloatArray
+    q_prev: FloatArray
+    q_des: FloatArray
+    q_next: FloatArray
     dt: float
     stance: NDArray[np.bool_]
     cfg: ControlConfig
@@ -119,14 +121,14 @@ def serve(requests: Sequence[Request]) -> list[Reply]:
     steps: dict[tuple[float, int], list[CPGStep]] = {}
     peeks: dict[float, list[int]] = {}
     targets: dict[tuple[AmplitudeConfig, JointTargetConfig], list[int]] = {}
-    ctrl: dict[tuple[ControlConfig, int], list[int]] = {}
+    ctrl: dict[tuple[ControlConfig, tuple[int, bytes]], list[int]] = {}
     for i, req in enumerate(requests):
         if isinstance(req, CPGStep):
             steps.setdefault((req.dt, req.substeps), []).append(req)
         elif isinstance(req, CPGPeek):
             peeks.setdefault(req.dt, []).append(i)
         elif isinstance(req, Command):
-            ctrl.setdefault((req.cfg, req.id_model.model.nv), []).append(i)
+            ctrl.setdefault((req.cfg, req.id_model.layout), []).append(i)
         else:
             targets.setdefault((req.amp_cfg, req.cfg), []).append(i)
     for (dt, substeps), group in steps.items():
@@ -145,13 +147,31 @@ def serve(requests: Sequence[Request]) -> list[Reply]:
 
 
 def _commands_together(reqs: list[Command]) -> list[FloatArray]:
-    """The ctrl of :class:`Command` requests that share their control config and number
-    of dofs, as one batch."""
+    """The ctrl of :class:`Command` requests that share their control config and dof
+    layout, as one batch."""
+    if len(reqs) == 1:
+        r = reqs[0]
+        ids = r.id_model.ids
+        one = commands(
+            [r.id_model],
+            [r.data],
+            (r.q_prev[None], r.q_des[None], r.q_next[None]),
+            r.dt,
+            r.stance[None],
+            ids.kp,
+            ids.kv,
+            r.cfg,
+        )
+        return [one[0]]
     ids = [r.id_model.ids for r in reqs]
     ctrl = commands(
         [r.id_model for r in reqs],
         [r.data for r in reqs],
-        np.stack([r.targets for r in reqs]),
+        (
+            np.stack([r.q_prev for r in reqs]),
+            np.stack([r.q_des for r in reqs]),
+            np.stack([r.q_next for r in reqs]),
+        ),
         np.array([[r.dt] for r in reqs]),
         np.stack([r.stance for r in reqs]),
         np.stack([i.kp for i in ids]),

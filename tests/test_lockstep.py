@@ -170,7 +170,7 @@ def _command_env(suite: str, slot: int) -> Any:
     return gym.make("frog_env/FrogCrossFoothold-v0", **get_suite(suite).env_kwargs).unwrapped
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(st.integers(1, 6), st.integers(0, 2**32 - 1))
 def test_commands_of_a_batch_are_each_robots_alone(k: int, seed: int) -> None:
     """k robots (other payloads: other models; other poses, stance legs, targets, control
@@ -190,11 +190,11 @@ def test_commands_of_a_batch_are_each_robots_alone(k: int, seed: int) -> None:
         )
         stance = rng.random(4) < 0.6
         targets = rng.uniform(-0.8, 0.8, (3, 8))
-        reqs.append(Command(env.controller.id_model, data, targets, 0.02, stance, cfg))
+        reqs.append(Command(env.controller.id_model, data, *targets, 0.02, stance, cfg))
     got = serve(reqs)
     for req, ctrl in zip(reqs, got, strict=True):
         assert ctrl.tobytes() == serve([req])[0].tobytes()
-        q_prev, q_des, q_next = req.targets
+        q_prev, q_des, q_next = req.q_prev, req.q_des, req.q_next
         qdd = (q_next - 2 * q_des + q_prev) / (req.dt * req.dt)
         tau = (
             _leg_by_leg_torques(req.id_model, req.data, qdd, req.stance)

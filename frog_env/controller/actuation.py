@@ -168,7 +168,9 @@ class Actuation:
         ctrl = yield Command(
             self.id_model,
             sensors.data,
-            np.stack([q_prev, q_des, q_next]),
+            q_prev,
+            q_des,
+            q_next,
             self.dt,
             stance,
             self.cfg.control,
