@@ -303,3 +303,36 @@ def test_saturation_reruns_each_episode_and_reports_shares_per_outcome(tmp_path,
     assert row["index"] == 0 and row["outcome"] in capsys.readouterr().out
     for key in ("hip", "knee", "hip_tail", "knee_tail"):
         assert 0.0 <= row[key] <= 1.0
+
+
+def test_side_by_side_names_a_bad_checkout(tmp_path, capsys) -> None:
+    from benchmarks import side_by_side
+
+    with pytest.raises(SystemExit):
+        side_by_side.main([str(tmp_path), "--pairs", "1"])
+    assert f"other={str(tmp_path)!r} is not a frog-env checkout" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        side_by_side.main([str(tmp_path), "--n", "0"])
+    assert "--n: must be an int >= 1, got '0'" in capsys.readouterr().err
+
+
+def test_side_by_side_pairs_two_workers_and_reports_the_median(monkeypatch, tmp_path) -> None:
+    """The pairing logic with stand-in workers (the real ones are the benchmark)."""
+    import json
+    import subprocess
+    import sys
+
+    from benchmarks import side_by_side
+
+    rates = iter([(30.0, 1.0), (20.0, 1.0), (25.0, 1.0), (25.0, 1.0)])
+
+    def fake_launch(tree, core, n, steps):
+        sim, cpu = next(rates)
+        code = f"print({json.dumps(json.dumps({'robot_sim_s': sim, 'cpu_s': cpu}))})"
+        return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+
+    monkeypatch.setattr(side_by_side, "_launch", fake_launch)
+    res = side_by_side.compare(tmp_path, 2, 1, 2)
+    assert [r["ratio"] for r in res["pairs"]] == [1.5, 1.0]
+    assert [r["core"] for r in res["pairs"]] == [0, 1]
+    assert res["median_ratio"] == 1.25
