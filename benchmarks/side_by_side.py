@@ -27,6 +27,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from baselines.cli import bounded_int
+from baselines.provenance import code_source, machine, versions
+from baselines.results_io import atomic_write_json, check_writable
+
 HERE = Path(__file__).resolve().parents[1]
 WARM_UP = 5
 """Env steps before the timed ones (imports, first resets and caches are not timed)."""
@@ -86,35 +90,38 @@ def compare(other: Path, n: int, steps: int, pairs: int) -> dict[str, Any]:
     }
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an int >= 1, got {text!r}")
-    return value
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.side_by_side", description=__doc__.splitlines()[0]
     )
     parser.add_argument("other", type=Path, help="the other checkout (a git worktree)")
-    parser.add_argument("--n", type=_positive, default=32, help="robots in lockstep")
-    parser.add_argument("--steps", type=_positive, default=50, help="timed env steps")
-    parser.add_argument("--pairs", type=_positive, default=4, help="simultaneous pairs")
+    parser.add_argument("--n", type=bounded_int(1, 1024), default=32, help="robots in lockstep")
+    parser.add_argument("--steps", type=bounded_int(1, 100_000), default=50, help="timed env steps")
+    parser.add_argument("--pairs", type=bounded_int(1, 100), default=4, help="simultaneous pairs")
     parser.add_argument("--json", help="write the results to this file")
     args = parser.parse_args(argv)
     if not (args.other / "frog_env").is_dir():
         parser.error(f"other={str(args.other)!r} is not a frog-env checkout (no frog_env/)")
     if len(os.sched_getaffinity(0)) < 2:
         parser.error("side_by_side needs two cores to pin the two workers to")
+    if args.json is not None:
+        try:
+            check_writable(args.json, "--json")
+        except ValueError as err:
+            parser.error(str(err))
     res = compare(args.other.resolve(), args.n, args.steps, args.pairs)
+    res.update(
+        this=str(HERE),
+        this_code=code_source(HERE),
+        other_code=code_source(args.other),
+        machine=machine(),
+        versions=versions(),
+    )
     print(
         f"median ratio {res['median_ratio']:.3f} "
         f"(min {res['min_ratio']:.3f}, max {res['max_ratio']:.3f}) over {args.pairs} pairs"
     )
-    if args.json:
-        from baselines.results_io import atomic_write_json
-
+    if args.json is not None:
         atomic_write_json(args.json, res)
     return 0
 

@@ -313,7 +313,7 @@ def test_side_by_side_names_a_bad_checkout(tmp_path, capsys) -> None:
     assert f"other={str(tmp_path)!r} is not a frog-env checkout" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         side_by_side.main([str(tmp_path), "--n", "0"])
-    assert "--n: must be an int >= 1, got '0'" in capsys.readouterr().err
+    assert "--n: '0' must be in [1, 1024]" in capsys.readouterr().err
 
 
 def test_side_by_side_pairs_two_workers_and_reports_the_median(monkeypatch, tmp_path) -> None:
