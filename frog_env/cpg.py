@@ -452,6 +452,8 @@ def step_together(cpgs: Sequence[CPG], dt: float, substeps: int = 1) -> None:
     stepped alone: the operations on its elements are the same, only the batch is wider.
     """
     _check_step(dt, substeps)
+    if not cpgs:
+        return
     h = dt / substeps
     coupling, cfg = _batch(cpgs)
     s = _stacked(cpgs)
@@ -483,5 +485,7 @@ def step_together(cpgs: Sequence[CPG], dt: float, substeps: int = 1) -> None:
 
 def peek_together(cpgs: Sequence[CPG], dt: float) -> list[FloatArray]:
     """:meth:`CPG.peek` of every CPG in ``cpgs`` (batched as :func:`step_together`)."""
+    if not cpgs:
+        return []
     coupling, cfg = _batch(cpgs)
     return list(_rk4_step(_stacked(cpgs), coupling, cfg, dt))

@@ -7,8 +7,8 @@ targets (:class:`JointTargets`) and those into actuator commands, PD plus the
 inverse-dynamics feed-forward (:class:`Command`; these three in the actuation). The
 controller and the envs are written as generators that *yield* these requests where they
 need them and receive the answer (``None`` for a step, the look-ahead state for a peek, the
-targets, the ctrl). Nothing else
-changes: between two requests each robot runs its own Python code, in its own order.
+targets, the ctrl). Nothing else changes: between two requests each robot runs its own
+Python code, in its own order.
 
 * :func:`run_alone` serves one generator: one robot, one request at a time (what
   ``env.step`` does).
@@ -18,8 +18,8 @@ changes: between two requests each robot runs its own Python code, in its own or
   :func:`frog_env.joint_targets.joint_targets` over stacked rows,
   :func:`frog_env.control.commands`), so the numpy calls of eqs 1-5 and of the
   feed-forward are paid once per round instead of once per robot (MuJoCo's inertia and
-  Jacobians are still read robot by robot). :func:`run_queue` does the
-  same for a queue of jobs (whole episodes) in a fixed number of slots.
+  Jacobians are still read robot by robot). :func:`run_queue` does the same for a queue
+  of jobs (whole episodes) in a fixed number of slots.
 * :func:`wrapped_step_requests` steps the innermost env of a wrapper chain in lockstep and
   replays its result through the wrappers' own ``step``.
 

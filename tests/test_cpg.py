@@ -460,6 +460,11 @@ def test_stepping_together_is_stepping_alone_bit_for_bit(specs: list, substeps: 
             assert a.time == b.time
 
 
+def test_no_cpgs_step_and_peek_to_nothing() -> None:
+    step_together([], 0.02, 4)
+    assert peek_together([], 0.02) == []
+
+
 def test_step_together_checks_its_arguments_once() -> None:
     cpgs = [CPG(), CPG()]
     with pytest.raises(ValueError, match="dt must be finite and > 0, got nan"):
