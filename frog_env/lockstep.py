@@ -35,6 +35,7 @@ from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
@@ -88,7 +89,7 @@ class Command:
     ``data`` (:func:`frog_env.control.commands`)."""
 
     id_model: InverseDynamics
-    data: Any
+    data: mujoco.MjData
     q_prev: FloatArray
     q_des: FloatArray
     q_next: FloatArray

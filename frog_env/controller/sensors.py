@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, TypeVar
 
 import mujoco
 import numpy as np
@@ -20,14 +19,6 @@ from frog_env import robot
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
-_Array = TypeVar("_Array", bound=NDArray[Any])
-
-
-def _read_only(a: _Array) -> _Array:
-    a.setflags(write=False)
-    return a
-
-
 FOOT_DOWN_HEIGHT = 0.015
 """A foot whose centre is within this (m) of its resting height counts as down."""
 
@@ -63,7 +54,7 @@ class Sensors:
         hips_x = robot.hip_positions(data, ids)[:, 0].copy()
         forces = robot.foot_forces(data, ids)
         for a in (quat, feet, hips_x, forces):
-            _read_only(a)
+            a.setflags(write=False)
         return cls(
             data=data,
             time=float(data.time),
@@ -89,14 +80,18 @@ class Sensors:
     def loaded(self) -> BoolArray:
         """Feet whose touch sensor reads more than ``C.CONTACT_THRESHOLD`` (read-only,
         computed once per snapshot: several stages ask)."""
-        return _read_only(self.forces > C.CONTACT_THRESHOLD)
+        loaded = self.forces > C.CONTACT_THRESHOLD
+        loaded.setflags(write=False)
+        return loaded
 
     @cached_property
     def down(self) -> BoolArray:
         """Feet touching the ground (touch force, or within ``FOOT_DOWN_HEIGHT`` of it: in a
         four-foot stance one foot often carries no load for a moment; read-only)."""
         z = self.feet[:, 2]
-        return _read_only(self.loaded | (z < C.FOOT_RADIUS + FOOT_DOWN_HEIGHT))
+        down = self.loaded | (z < C.FOOT_RADIUS + FOOT_DOWN_HEIGHT)
+        down.setflags(write=False)
+        return down
 
     @property
     def yaw(self) -> float:
