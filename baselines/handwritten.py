@@ -36,6 +36,18 @@ def foothold_bias(obs: NDArray[np.float32]) -> NDArray[np.float64]:
     return obs[start : start + 4].astype(np.float64)
 
 
+def own_spec(policy: Any, at_defaults: bool) -> None:
+    """Drop the class's spec from ``policy`` unless it was built with the defaults.
+
+    A spec (``"package.module:ClassName"``) rebuilds a policy with no arguments, which is how
+    evaluation workers get theirs (:func:`baselines.policies.load_class`); a policy built
+    with other arguments must travel to them whole (pickled), or every worker would run the
+    default one.
+    """
+    if not at_defaults:
+        policy.spec = None
+
+
 class _BiasFeedback:
     """Shared part: the env id's ``feedback_obs`` and a gain; no state between steps."""
 
@@ -43,6 +55,7 @@ class _BiasFeedback:
         self.name = name
         self.gain = non_negative("gain", gain)
         self.env_kwargs: dict[str, Any] = {"feedback_obs": True}
+        own_spec(self, self.gain == 1.0)
 
     def reset(self, seed: int | None) -> None:
         del seed
@@ -59,13 +72,14 @@ class FootholdFeedback(_BiasFeedback):
     """
 
     env_id = FOOTHOLD_ID
-    spec = "baselines.handwritten:FootholdFeedback"
+    spec: str | None = "baselines.handwritten:FootholdFeedback"
 
     def __init__(
         self, name: str = "foothold_feedback", gain: float = 1.0, cap: float = MAX_CORRECTION
     ) -> None:
         super().__init__(name, gain)
         self.cap = non_negative("cap", cap)
+        own_spec(self, self.gain == 1.0 and self.cap == MAX_CORRECTION)
 
     def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
         step = np.clip(-self.gain * foothold_bias(obs), -self.cap, self.cap)
@@ -82,7 +96,7 @@ class AmplitudeFeedback(_BiasFeedback):
     """
 
     env_id = AMPLITUDE_ID
-    spec = "baselines.handwritten:AmplitudeFeedback"
+    spec: str | None = "baselines.handwritten:AmplitudeFeedback"
 
     def __init__(self, name: str = "amplitude_feedback", gain: float = 1.0) -> None:
         super().__init__(name, gain)
@@ -100,7 +114,7 @@ class ConstantStep:
     (``benchmarks.constant_step``). ``step = 0`` is the paper's controller."""
 
     env_id = FOOTHOLD_ID
-    spec = "baselines.handwritten:ConstantStep"
+    spec: str | None = "baselines.handwritten:ConstantStep"
 
     def __init__(self, step: float = 0.0, name: str | None = None) -> None:
         self.step = real("step", step)
@@ -111,6 +125,7 @@ class ConstantStep:
         self.name = name or f"constant_step_{100 * self.step:+g}cm"
         self.env_kwargs: dict[str, Any] = {}
         self._action = np.full(4, self.step / STEP_RESIDUAL_SCALE, dtype=np.float32)
+        own_spec(self, self.step == 0.0)
 
     def reset(self, seed: int | None) -> None:
         del seed

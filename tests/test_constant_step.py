@@ -62,3 +62,18 @@ def test_constant_step_table_pairs_each_constant_with_the_baseline() -> None:
     lines = text.splitlines()
     assert lines[0].split() == ["step", "(cm)", "s", "total"]
     assert lines[1].split()[:2] == ["+1.5", "+50"] and lines[2].split()[:2] == ["-3.0", "-50"]
+
+
+def test_a_constant_step_runs_the_same_in_evaluation_workers_as_inline() -> None:
+    # A spec rebuilds a policy with no arguments: a ConstantStep(0.03) sent to workers by its
+    # spec ran the paper's controller there (step 0), so `--workers 2` probed nothing.
+    from baselines.evaluate import evaluate
+
+    pol = ConstantStep(0.03)
+    assert pol.spec is None and ConstantStep().spec == "baselines.handwritten:ConstantStep"
+    run = {"episodes": 2, "seed": 0, "split": "train", "progress": False, "max_time": 3.0}
+    inline = evaluate(pol, ["flat"], workers=1, **run)
+    pooled = evaluate(pol, ["flat"], workers=2, **run)
+    base = evaluate("scripted", ["flat"], workers=1, **run)
+    dist = [[e["distance"] for e in r["episodes"]] for r in (inline, pooled, base)]
+    assert dist[0] == dist[1] != dist[2]
