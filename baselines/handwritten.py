@@ -133,3 +133,55 @@ class ConstantStep:
     def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
         del obs
         return self._action.copy()
+
+
+_FRONT, _HIND = np.array([1.0, 1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0, 1.0])
+AMPLITUDE_SHAPES: Final[dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]] = {
+    "longer": (_FRONT + _HIND, _FRONT + _HIND),
+    "shorter": (-_FRONT - _HIND, -_FRONT - _HIND),
+    "lean_forward": (_FRONT + _HIND, -_FRONT - _HIND),
+    "lean_back": (-_FRONT - _HIND, _FRONT + _HIND),
+    "front_forward": (_FRONT, -_FRONT),
+    "hind_back": (-_HIND, _HIND),
+    "spread": (_FRONT - _HIND, _HIND - _FRONT),
+    "narrow": (_HIND - _FRONT, _FRONT - _HIND),
+}
+"""Signs of a :class:`ConstantAmplitude`'s (theta+, theta-) residuals, per leg (LF, RF, LH,
+RH): ``longer`` strides with both amplitudes up, ``lean_forward`` shifts every leg's sweep
+forward (theta+ up, theta- down), ``spread`` moves the front feet forward and the hind feet
+back, widening the support under the trunk; ``shorter``, ``lean_back`` and ``narrow`` are
+their opposites."""
+
+
+class ConstantAmplitude:
+    """The same amplitude residual at every control step, whatever the observation: the
+    amplitude space's counterpart of :class:`ConstantStep` (``benchmarks.constant_amplitude``).
+    ``size`` (rad, at most one ``amplitude_residual_scale``) times the signs of ``shape``
+    (:data:`AMPLITUDE_SHAPES`); ``size = 0`` is the paper's controller."""
+
+    env_id = AMPLITUDE_ID
+    spec: str | None = "baselines.handwritten:ConstantAmplitude"
+
+    def __init__(self, shape: str = "longer", size: float = 0.0, name: str | None = None) -> None:
+        if shape not in AMPLITUDE_SHAPES:
+            raise ValueError(f"shape={shape!r} must be one of {', '.join(AMPLITUDE_SHAPES)}")
+        self.shape = shape
+        self.size = real("size", size)
+        if abs(self.size) > AMPLITUDE_RESIDUAL_SCALE:
+            raise ValueError(
+                f"size must be within +-{AMPLITUDE_RESIDUAL_SCALE} rad (one action unit), "
+                f"got {size!r}"
+            )
+        self.name = name or f"constant_amplitude_{shape}_{1000 * self.size:+g}mrad"
+        self.env_kwargs: dict[str, Any] = {}
+        plus, minus = AMPLITUDE_SHAPES[shape]
+        units = self.size / AMPLITUDE_RESIDUAL_SCALE * np.stack([plus, minus], axis=1)
+        self._action = units.reshape(-1).astype(np.float32)
+        own_spec(self, self.shape == "longer" and self.size == 0.0)
+
+    def reset(self, seed: int | None) -> None:
+        del seed
+
+    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        del obs
+        return self._action.copy()

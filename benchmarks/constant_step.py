@@ -14,6 +14,7 @@ split is ``train``. ``--out DIR`` keeps each results file (``scripted.json``,
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -34,17 +35,25 @@ def probe(
     return base, {s: evaluate(ConstantStep(s), suites, progress=False, **run) for s in steps}
 
 
-def table(base: dict[str, Any], probes: dict[float, dict[str, Any]]) -> str:
-    """Rows: constants; columns: suites (and the total); cells: b - a [95 %] (points)."""
-    rows = {s: paired(base, r) for s, r in probes.items()}
+def table(
+    base: dict[str, Any],
+    probes: Mapping[Any, dict[str, Any]],
+    head: str = "step (cm)",
+    label: Callable[[Any], str] | None = None,
+) -> str:
+    """Rows: probes (``label(key)``, default the step in cm); columns: suites (and the total);
+    cells: b - a [95 %] (points)."""
+    name_of = label or (lambda s: f"{100 * s:+.1f}")
+    rows = {k: paired(base, r) for k, r in probes.items()}
     suites = list(next(iter(rows.values()))) if rows else []
-    lines = ["step (cm) " + "".join(f"{name:>20s}" for name in suites)]
-    for s, per_suite in rows.items():
+    width = max([len(head), *(len(name_of(k)) for k in rows)])
+    lines = [f"{head:<{width}s} " + "".join(f"{name:>20s}" for name in suites)]
+    for k, per_suite in rows.items():
         cells = []
         for name in suites:
             diff, lo, hi = difference(per_suite[name])
             cells.append(f"{f'{diff:+.0f} [{lo:+.0f}, {hi:+.0f}]':>20s}")
-        lines.append(f"{100 * s:+9.1f} " + "".join(cells))
+        lines.append(f"{name_of(k):>{width}s} " + "".join(cells))
     return "\n".join(lines)
 
 

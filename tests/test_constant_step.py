@@ -1,4 +1,5 @@
-"""The constant step probe: baselines.handwritten.ConstantStep and benchmarks.constant_step."""
+"""The constant probes: baselines.handwritten.ConstantStep and ConstantAmplitude, and
+benchmarks.constant_step and constant_amplitude."""
 
 from __future__ import annotations
 
@@ -77,3 +78,47 @@ def test_a_constant_step_runs_the_same_in_evaluation_workers_as_inline() -> None
     base = evaluate("scripted", ["flat"], workers=1, **run)
     dist = [[e["distance"] for e in r["episodes"]] for r in (inline, pooled, base)]
     assert dist[0] == dist[1] != dist[2]
+
+
+def test_constant_amplitude_signs_follow_its_shape_and_size() -> None:
+    from baselines.handwritten import AMPLITUDE_SHAPES, ConstantAmplitude
+    from baselines.policies import AMPLITUDE_ID
+    from frog_env.envs.residual_v0 import AMPLITUDE_RESIDUAL_SCALE
+
+    assert not ConstantAmplitude().act(np.zeros(3, np.float32)).any()  # the paper's controller
+    assert ConstantAmplitude().spec == "baselines.handwritten:ConstantAmplitude"
+    unit = np.float32(0.02 / AMPLITUDE_RESIDUAL_SCALE)
+    for shape in AMPLITUDE_SHAPES:
+        pol = ConstantAmplitude(shape, 0.02)
+        act = pol.act(np.zeros(5, np.float32)).reshape(4, 2)  # (theta+, theta-) per leg
+        assert pol.env_id == AMPLITUDE_ID and pol.spec is None and act.dtype == np.float32
+        assert set(np.abs(act).ravel()) <= {0.0, unit}
+    spread = ConstantAmplitude("spread", 0.02).act(np.zeros(1, np.float32)).reshape(4, 2)
+    assert spread[:2].tolist() == [[unit, -unit]] * 2  # front feet land further forward
+    assert spread[2:].tolist() == [[-unit, unit]] * 2  # hind feet push off further back
+    longer = ConstantAmplitude("longer", -0.02).act(np.zeros(1, np.float32))
+    assert longer.tolist() == [-unit] * 8
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "word"),
+    [({"shape": "wide"}, "shape"), ({"size": 0.06}, "size"), ({"size": float("nan")}, "size")],
+)
+def test_constant_amplitude_refuses_an_unknown_shape_or_a_size_beyond_one_unit(
+    kwargs, word
+) -> None:
+    from baselines.handwritten import ConstantAmplitude
+
+    with pytest.raises(ValueError, match=word):
+        ConstantAmplitude(**kwargs)
+
+
+def test_constant_amplitude_cli_names_a_bad_shape(capsys) -> None:
+    from benchmarks import constant_amplitude
+
+    with pytest.raises(SystemExit):
+        constant_amplitude.main(["--suite", "weak", "--shapes", "wide", "--size", "0.02"])
+    assert "shape='wide'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        constant_amplitude.main(["--suite", "weak", "--shapes", "spread", "--size", "1"])
+    assert "size must be within" in capsys.readouterr().err
