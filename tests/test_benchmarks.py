@@ -336,3 +336,46 @@ def test_side_by_side_pairs_two_workers_and_reports_the_median(monkeypatch, tmp_
     assert [r["ratio"] for r in res["pairs"]] == [1.5, 1.0]
     assert [r["core"] for r in res["pairs"]] == [0, 1]
     assert res["median_ratio"] == 1.25
+
+
+def test_fall_modes_angles_and_push_direction() -> None:
+    import math
+
+    from benchmarks.fall_modes import last_push, roll_pitch_yaw
+
+    half = math.radians(30) / 2
+    assert roll_pitch_yaw([math.cos(half), math.sin(half), 0, 0])[0] == pytest.approx(
+        math.radians(30)
+    )
+    r, p, y = roll_pitch_yaw([math.cos(half), 0, math.sin(half), 0])
+    assert p == pytest.approx(math.radians(30)) and abs(r) < 1e-12 and abs(y) < 1e-12
+    pert = {"push_times": [1.0, 2.0, 5.0], "push_forces": [[300, 0], [0, -400], [500, 0]]}
+    assert last_push(pert, 0.5, 0.0) is None
+    assert last_push(pert, 2.5, 0.0) == (0.5, True)  # the 2 s push, across the heading
+    assert last_push(pert, 2.5, math.pi / 2) == (0.5, False)  # along it, once turned 90 deg
+    assert last_push(pert, 6.0, 0.0) == (1.0, False)
+    assert last_push({}, 6.0, 0.0) is None
+
+
+def test_fall_modes_reruns_the_fallen_episodes_with_the_files_policy(tmp_path, capsys) -> None:
+    import json
+
+    from benchmarks import fall_modes
+
+    path = tmp_path / "r.json"
+    fell = {"suite": "pushed", "split": "validation", "index": 9, "seed": 0, "outcome": "fell"}
+    goal = {"suite": "pushed", "split": "validation", "index": 1, "seed": 0, "outcome": "goal"}
+    results = {"episodes": [fell, goal], "summary": {}, "config": {}, "policy": {"spec": None}}
+    path.write_text(json.dumps(results))
+    with pytest.raises(SystemExit):
+        fall_modes.main([str(path)])
+    assert "no spec" in capsys.readouterr().err
+    results["policy"]["spec"] = "scripted"
+    path.write_text(json.dumps(results))
+    out = tmp_path / "f.json"
+    assert fall_modes.main([str(path), "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["episodes"]
+    assert [r["outcome"] for r in rows] == ["fell", "goal"]  # validation 9 falls at 1.8 s
+    assert rows[0]["mode"] in ("roll", "pitch") and rows[0]["push_before_s"] is not None
+    line = capsys.readouterr().out.splitlines()[2].split()
+    assert line[:3] == ["pushed", "2", "1"]
