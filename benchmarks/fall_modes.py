@@ -7,12 +7,13 @@ after which push.
 Reads a results file of ``baselines.evaluate`` and reruns its fallen episodes (same suite,
 split, layout index and env seed) with the file's own policy (its spec), reading the trunk's
 roll and pitch after every control step. A fall is a *roll* fall when the trunk's roll is
-larger than its pitch at the step the episode ends, else a *pitch* fall. On suites with
-pushes, a fall *follows a push* when a push started within ``--window`` seconds before it;
-the push is *lateral* when it points more across the trunk's heading than along it. FROG has
-only hip and knee pitch joints, so nothing in its action spaces moves a foot sideways: a
-roll fall after a lateral push is one that no step or amplitude residual can catch by
-stepping. ``docs/training.md`` quotes it.
+larger than its pitch at the step the episode ends, else a *pitch* fall; its speed is the
+trunk's mean forward (world x) velocity over the second before. On suites with pushes, a
+fall *follows a push* when a push started within ``--window`` seconds before it; the push is
+*lateral* when it points more across the trunk's heading than along it. FROG has only hip
+and knee pitch joints, so nothing in its action spaces moves a foot sideways: a roll fall
+after a lateral push is one that no step or amplitude residual can catch by stepping.
+``docs/training.md`` quotes it.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from __future__ import annotations
 import argparse
 import collections
 import math
+import statistics
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -30,6 +32,9 @@ from baselines.results_io import atomic_write_json, check_writable, load_results
 from baselines.rollout import make_env, run_episode
 from baselines.suites import get_suite
 from benchmarks.control_steps import each_control_step
+
+SPEED_WINDOW = 1.0
+"""Seconds before a fall over which its ``speed_before`` (trunk x velocity, m/s) is averaged."""
 
 
 def roll_pitch_yaw(quat: Sequence[float]) -> tuple[float, float, float]:
@@ -63,11 +68,13 @@ def fall_mode(env: Any, policy: Any, suite: Any, index: int, split: str) -> dict
     """One episode rerun; its outcome and, if it fell, how (roll or pitch, the push before)."""
     sim = env.unwrapped.sim
     last: dict[str, Any] = {}
+    speeds: list[tuple[float, float]] = []
 
     def record(ctrl: Any, result: Any) -> None:
         del ctrl, result
         last["t"] = float(sim.data.time)
         last["rpy"] = roll_pitch_yaw(sim.data.qpos[3:7])
+        speeds.append((last["t"], float(sim.data.qvel[0])))
 
     with each_control_step(sim, record):
         figures = run_episode(env, policy, suite, index, split)
@@ -81,6 +88,7 @@ def fall_mode(env: Any, policy: Any, suite: Any, index: int, split: str) -> dict
         roll_deg=math.degrees(roll),
         pitch_deg=math.degrees(pitch),
         mode="roll" if abs(roll) > abs(pitch) else "pitch",
+        speed_before=statistics.fmean(v for t, v in speeds if t >= last["t"] - SPEED_WINDOW),
         push_before_s=None if push is None else push[0],
         push_lateral=None if push is None else push[1],
     )
@@ -88,12 +96,13 @@ def fall_mode(env: Any, policy: Any, suite: Any, index: int, split: str) -> dict
 
 
 def summary(rows: Sequence[dict[str, Any]], window: float) -> str:
-    """Per suite: episodes, falls, roll and pitch falls, and the falls within ``window`` s of
-    a push (lateral, and of those the roll falls)."""
+    """Per suite: episodes, falls, roll and pitch falls, the falls within ``window`` s of a
+    push (lateral, and of those the roll falls), and the falls' median ``speed_before``."""
     by_suite: dict[str, list[dict[str, Any]]] = collections.defaultdict(list)
     for r in rows:
         by_suite[r["suite"]].append(r)
     head = ("suite", "episodes", "fell", "roll", "pitch", "after push", "lateral", "lat+roll")
+    head += ("speed",)
     lines = [f"{head[0]:<14}" + "".join(f"{h:>11}" for h in head[1:])]
     for name, eps in by_suite.items():
         falls = [r for r in eps if r["outcome"] == "fell"]
@@ -110,7 +119,8 @@ def summary(rows: Sequence[dict[str, Any]], window: float) -> str:
             len(lateral),
             sum(r["mode"] == "roll" for r in lateral),
         )
-        lines.append(f"{name:<14}" + "".join(f"{c:>11}" for c in counts))
+        speed = statistics.median(r["speed_before"] for r in falls) if falls else math.nan
+        lines.append(f"{name:<14}" + "".join(f"{c:>11}" for c in counts) + f"{speed:>11.2f}")
     return "\n".join(lines)
 
 

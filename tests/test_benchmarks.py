@@ -378,4 +378,6 @@ def test_fall_modes_reruns_the_fallen_episodes_with_the_files_policy(tmp_path, c
     assert [r["outcome"] for r in rows] == ["fell", "goal"]  # validation 9 falls at 1.8 s
     assert rows[0]["mode"] in ("roll", "pitch") and rows[0]["push_before_s"] is not None
     line = capsys.readouterr().out.splitlines()[2].split()
-    assert line[:3] == ["pushed", "2", "1"]
+    assert line[:3] == ["pushed", "2", "1"] and float(line[-1]) == pytest.approx(
+        rows[0]["speed_before"], abs=0.006
+    )
