@@ -19,6 +19,7 @@ from frog_env.amplitude import AmplitudeConfig
 from frog_env.checks import non_negative, real
 from frog_env.envs.residual_v0 import AMPLITUDE_RESIDUAL_SCALE, STEP_RESIDUAL_SCALE
 from frog_env.feedback import FEEDBACK_PARTS, FEEDBACK_SIZE
+from frog_env.observation import observation_structure
 
 _MEAN_START: Final = FEEDBACK_PARTS["foothold_error_last"]
 """Offset of ``foothold_error_mean`` inside the feedback vector."""
@@ -185,3 +186,48 @@ class ConstantAmplitude:
     def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
         del obs
         return self._action.copy()
+
+
+def _offset(part: str) -> int:
+    """Index of the first entry of ``part`` in the observation (:mod:`frog_env.observation`)."""
+    parts = list(observation_structure(1).items())
+    names = [name for name, _ in parts]
+    return sum(size for _, size in parts[: names.index(part)])
+
+
+_FORWARD_SPEED: Final = _offset("trunk_linvel")
+"""Index of the trunk's forward velocity (trunk frame, m/s) in the observation."""
+
+
+class OverspeedBrake:
+    """Shorten every leg's push-off while the trunk runs too fast: theta- (the stance
+    amplitude, eqs 6-7) changed by ``-gain x (v - speed)`` rad when the trunk's forward
+    velocity v (m/s) is above ``speed``, at most one ``amplitude_residual_scale``; theta+
+    keeps the controller's value, so the feet still land where the planner put them.
+
+    Under low friction the baseline's falls come after the trunk has sped up to two or three
+    times its walking speed and then pitches over its front legs (``benchmarks.fall_modes``,
+    docs/training.md). ``FrogCrossAmplitude-v0``; no state between steps.
+    """
+
+    env_id = AMPLITUDE_ID
+    spec: str | None = "baselines.handwritten:OverspeedBrake"
+
+    def __init__(
+        self, name: str = "overspeed_brake", gain: float = 0.4, speed: float = 0.3
+    ) -> None:
+        self.name = name
+        self.gain = non_negative("gain", gain)
+        self.speed = non_negative("speed", speed)
+        self.env_kwargs: dict[str, Any] = {}
+        own_spec(self, self.gain == 0.4 and self.speed == 0.3)
+
+    def reset(self, seed: int | None) -> None:
+        del seed
+
+    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        over = max(0.0, float(obs[_FORWARD_SPEED]) - self.speed)
+        units = min(1.0, self.gain * over / AMPLITUDE_RESIDUAL_SCALE)
+        action = np.zeros((4, 2), dtype=np.float32)
+        action[:, 1] = -units
+        return action.reshape(-1)

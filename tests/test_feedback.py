@@ -216,3 +216,25 @@ def test_amplitudefeedback_turns_the_bias_into_forward_amplitude_only() -> None:
     for _ in range(80):
         obs, *_ = env.step(pol.act(obs))
     assert env.unwrapped.controller.amplitude_residual[:, 0].any()
+
+
+def test_overspeed_brake_shortens_every_push_off_in_proportion_to_the_overspeed() -> None:
+    from baselines.handwritten import OverspeedBrake
+
+    pol = OverspeedBrake()
+    env = gym.make(AMPLITUDE, **pol.env_kwargs)
+    obs, _ = env.reset(seed=5, options={"layout": LAYOUT})
+    parts = env.unwrapped.observation_structure  # the rule reads trunk_linvel[0]
+    assert list(parts)[:3] == ["trunk_height", "trunk_quat", "trunk_linvel"]
+    assert not pol.act(obs).any()  # at rest: the paper's controller
+    obs = np.zeros(127, np.float32)
+    obs[5] = 0.35  # 5 cm/s over 0.3 m/s
+    act = pol.act(obs).reshape(4, 2)
+    assert not act[:, 0].any()  # the landing (theta+) is the planner's
+    assert np.allclose(act[:, 1], -0.4 * 0.05 / AMPLITUDE_RESIDUAL_SCALE)
+    obs[5] = 2.0
+    assert pol.act(obs).reshape(4, 2)[:, 1].tolist() == [-1.0] * 4  # one action unit at most
+    assert pol.spec == "baselines.handwritten:OverspeedBrake"
+    assert OverspeedBrake(gain=0.8).spec is None  # workers get the object, not the defaults
+    with pytest.raises(ValueError, match="gain"):
+        OverspeedBrake(gain=-1.0)
