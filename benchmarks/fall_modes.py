@@ -34,7 +34,8 @@ from baselines.suites import get_suite
 from benchmarks.control_steps import each_control_step
 
 SPEED_WINDOW = 1.0
-"""Seconds before a fall over which its ``speed_before`` (trunk x velocity, m/s) is averaged."""
+"""Seconds before a fall over which its ``speed_before`` (the trunk's world x velocity, m/s)
+is averaged."""
 
 
 def roll_pitch_yaw(quat: Sequence[float]) -> tuple[float, float, float]:
@@ -101,8 +102,17 @@ def summary(rows: Sequence[dict[str, Any]], window: float) -> str:
     by_suite: dict[str, list[dict[str, Any]]] = collections.defaultdict(list)
     for r in rows:
         by_suite[r["suite"]].append(r)
-    head = ("suite", "episodes", "fell", "roll", "pitch", "after push", "lateral", "lat+roll")
-    head += ("speed",)
+    head = (
+        "suite",
+        "episodes",
+        "fell",
+        "roll",
+        "pitch",
+        "after push",
+        "lateral",
+        "lat+roll",
+        "speed",
+    )
     lines = [f"{head[0]:<14}" + "".join(f"{h:>11}" for h in head[1:])]
     for name, eps in by_suite.items():
         falls = [r for r in eps if r["outcome"] == "fell"]
