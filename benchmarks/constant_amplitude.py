@@ -17,15 +17,11 @@ simplest thing it can do. Choose on train or validation layouts (the default spl
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
-from baselines import cli
 from baselines.evaluate import evaluate
 from baselines.handwritten import AMPLITUDE_SHAPES, ConstantAmplitude
-from baselines.results_io import atomic_write_json
-from baselines.suites import get_suite
-from benchmarks.constant_step import table
+from benchmarks.constant_step import add_probe_flags, probe_args, run_kwargs, save, table
 
 
 def probe(
@@ -41,32 +37,14 @@ def probe(
 
 def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--suite", nargs="+", required=True, metavar="NAME")
+    add_probe_flags(parser)
     parser.add_argument(
         "--shapes", nargs="+", required=True, metavar="SHAPE", help=", ".join(AMPLITUDE_SHAPES)
     )
     parser.add_argument("--size", type=float, required=True, metavar="RAD")
-    parser.add_argument("--split", choices=("train", "validation", "test"), default="train")
-    cli.add_episode_flags(parser, episodes=30)
-    cli.add_worker_flags(parser)
-    parser.add_argument("--out", type=cli.writable_dir, help="folder for the results files")
-    args = parser.parse_args(argv)
-    cli.check_run_args(parser, args)
-    try:
-        for name in args.suite:
-            get_suite(name)
-        for s in args.shapes:
-            ConstantAmplitude(s, args.size)
-    except ValueError as err:
-        parser.error(str(err))
-    run = {k: getattr(args, k) for k in ("episodes", "seed", "split", "workers", "backend")}
-    base, probes = probe(args.suite, args.shapes, args.size, ray_address=args.ray_address, **run)
-    if args.out is not None:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(out / "scripted.json", base)
-        for s, r in probes.items():
-            atomic_write_json(out / f"{s}.json", r)
+    args = probe_args(parser, argv, lambda a: [ConstantAmplitude(s, a.size) for s in a.shapes])
+    base, probes = probe(args.suite, args.shapes, args.size, **run_kwargs(args))
+    save(args.out, base, probes, lambda s: f"{s}.json")
     text = table(base, probes, head=f"shape ({1000 * args.size:+g} mrad)", label=str)
     print(text)
     return text

@@ -57,31 +57,60 @@ def table(
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> str:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def add_probe_flags(parser: argparse.ArgumentParser) -> None:
+    """``--suite``, ``--split``, the episode and worker flags and ``--out`` (both probes)."""
     parser.add_argument("--suite", nargs="+", required=True, metavar="NAME")
-    parser.add_argument("--steps", nargs="+", type=float, required=True, metavar="M")
     parser.add_argument("--split", choices=("train", "validation", "test"), default="train")
     cli.add_episode_flags(parser, episodes=30)
     cli.add_worker_flags(parser)
     parser.add_argument("--out", type=cli.writable_dir, help="folder for the results files")
+
+
+def probe_args(
+    parser: argparse.ArgumentParser, argv: list[str] | None, check: Callable[[Any], object]
+) -> Any:
+    """The parsed arguments; ``parser.error`` on a bad suite or on what ``check(args)``
+    refuses with a ValueError."""
     args = parser.parse_args(argv)
     cli.check_run_args(parser, args)
     try:
         for name in args.suite:
             get_suite(name)
-        for s in args.steps:
-            ConstantStep(s)
+        check(args)
     except ValueError as err:
         parser.error(str(err))
+    return args
+
+
+def run_kwargs(args: Any) -> dict[str, Any]:
+    """The keyword arguments of :func:`baselines.evaluate.evaluate` the flags give."""
     run = {k: getattr(args, k) for k in ("episodes", "seed", "split", "workers", "backend")}
-    base, probes = probe(args.suite, args.steps, ray_address=args.ray_address, **run)
-    if args.out is not None:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(out / "scripted.json", base)
-        for s, r in probes.items():
-            atomic_write_json(out / f"step_{100 * s:+g}cm.json", r)
+    return {**run, "ray_address": args.ray_address}
+
+
+def save(
+    out: str | None,
+    base: dict[str, Any],
+    probes: Mapping[Any, dict[str, Any]],
+    file_of: Callable[[Any], str],
+) -> None:
+    """With ``--out``: ``scripted.json`` and each probe's results as ``file_of(key)``."""
+    if out is None:
+        return
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(folder / "scripted.json", base)
+    for key, results in probes.items():
+        atomic_write_json(folder / file_of(key), results)
+
+
+def main(argv: list[str] | None = None) -> str:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    add_probe_flags(parser)
+    parser.add_argument("--steps", nargs="+", type=float, required=True, metavar="M")
+    args = probe_args(parser, argv, lambda a: [ConstantStep(s) for s in a.steps])
+    base, probes = probe(args.suite, args.steps, **run_kwargs(args))
+    save(args.out, base, probes, lambda s: f"step_{100 * s:+g}cm.json")
     text = table(base, probes)
     print(text)
     return text

@@ -7,10 +7,13 @@ commands themselves) wrap that method on the one sim they rerun, and on nothing 
 
 from __future__ import annotations
 
+import argparse
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
+from baselines.policies import Policy, load_policy
+from baselines.results_io import check_writable, load_results
 from frog_env.sim import FrogSim
 
 
@@ -31,3 +34,20 @@ def each_control_step(sim: FrogSim, fn: Callable[[Any, Any], None]) -> Iterator[
         yield
     finally:
         del sim.step_tuple
+
+
+def rerun_inputs(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, spec: str | None = None
+) -> tuple[dict[str, Any], Policy]:
+    """(``args.results`` read, the policy that reruns it): ``spec``, or else the file's own
+    policy spec; ``parser.error`` on a bad file, spec or unwritable ``args.json``."""
+    try:
+        if args.json is not None:
+            check_writable(args.json, "--json")
+        results = load_results(args.results)
+        spec = spec if spec is not None else results["policy"].get("spec")
+        if not isinstance(spec, str):
+            raise ValueError(f"{args.results}: its policy has no spec to rebuild it from")
+        return results, load_policy(spec)
+    except ValueError as err:
+        parser.error(str(err))

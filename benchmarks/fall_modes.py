@@ -27,11 +27,10 @@ from collections.abc import Sequence
 from typing import Any
 
 from baselines.cli import positive_seconds
-from baselines.policies import load_policy
-from baselines.results_io import atomic_write_json, check_writable, load_results
+from baselines.results_io import atomic_write_json
 from baselines.rollout import make_env, run_episode
 from baselines.suites import get_suite
-from benchmarks.control_steps import each_control_step
+from benchmarks.control_steps import each_control_step, rerun_inputs
 
 SPEED_WINDOW = 1.0
 """Seconds before a fall over which its ``speed_before`` (the trunk's world x velocity, m/s)
@@ -144,16 +143,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--json", help="write the per-episode figures to this file")
     args = parser.parse_args(argv)
-    try:
-        if args.json is not None:
-            check_writable(args.json, "--json")
-        results = load_results(args.results)
-        spec = results["policy"].get("spec")
-        if not isinstance(spec, str):
-            raise ValueError(f"{args.results}: its policy has no spec to rebuild it from")
-        policy = load_policy(spec)
-    except ValueError as err:
-        parser.error(str(err))
+    results, policy = rerun_inputs(parser, args)
     rows: list[dict[str, Any]] = []
     envs: dict[str, Any] = {}
     for ep in results["episodes"]:
@@ -173,7 +163,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.json,
             {
                 "results": args.results,
-                "policy": spec,
+                "policy": results["policy"]["spec"],
                 "window_s": args.window,
                 "episodes": rows,
             },

@@ -25,11 +25,10 @@ from typing import Any
 import numpy as np
 
 from baselines.cli import positive_seconds
-from baselines.policies import load_policy
-from baselines.results_io import atomic_write_json, check_writable, load_results
+from baselines.results_io import atomic_write_json
 from baselines.rollout import make_env, run_episode
 from baselines.suites import get_suite
-from benchmarks.control_steps import each_control_step
+from benchmarks.control_steps import each_control_step, rerun_inputs
 
 SATURATED = 0.999
 """A force at or above this share of the torque limit counts as saturated."""
@@ -79,13 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--json", help="write the per-episode figures to this file")
     args = parser.parse_args(argv)
-    try:
-        if args.json is not None:
-            check_writable(args.json, "--json")
-        results = load_results(args.results)
-        policy = load_policy(args.policy)
-    except ValueError as err:
-        parser.error(str(err))
+    results, policy = rerun_inputs(parser, args, args.policy)
     per_outcome: dict[str, list[dict[str, Any]]] = collections.defaultdict(list)
     rows = []
     for ep in results["episodes"]:
