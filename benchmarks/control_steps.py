@@ -45,7 +45,9 @@ def rerun_inputs(
         if args.json is not None:
             check_writable(args.json, "--json")
         results = load_results(args.results)
-        spec = spec if spec is not None else results["policy"].get("spec")
+        if spec is None:
+            own = results.get("policy")
+            spec = own.get("spec") if isinstance(own, dict) else None
         if not isinstance(spec, str):
             raise ValueError(f"{args.results}: its policy has no spec to rebuild it from")
         return results, load_policy(spec)

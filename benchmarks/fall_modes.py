@@ -27,6 +27,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from baselines.cli import positive_seconds
+from baselines.policies import policy_spec
 from baselines.results_io import atomic_write_json
 from baselines.rollout import make_env, run_episode
 from baselines.suites import get_suite
@@ -163,7 +164,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.json,
             {
                 "results": args.results,
-                "policy": results["policy"]["spec"],
+                "policy": policy_spec(policy),
                 "window_s": args.window,
                 "episodes": rows,
             },

@@ -365,11 +365,15 @@ def test_fall_modes_reruns_the_fallen_episodes_with_the_files_policy(tmp_path, c
     path = tmp_path / "r.json"
     fell = {"suite": "pushed", "split": "validation", "index": 9, "seed": 0, "outcome": "fell"}
     goal = {"suite": "pushed", "split": "validation", "index": 1, "seed": 0, "outcome": "goal"}
-    results = {"episodes": [fell, goal], "summary": {}, "config": {}, "policy": {"spec": None}}
-    path.write_text(json.dumps(results))
-    with pytest.raises(SystemExit):
-        fall_modes.main([str(path)])
-    assert "no spec" in capsys.readouterr().err
+    results = {"episodes": [fell, goal], "summary": {}, "config": {}}
+    for policy in (None, {"spec": None}, "scripted"):  # no policy, one without a spec, junk
+        if policy is not None:
+            results["policy"] = policy
+        path.write_text(json.dumps(results))
+        with pytest.raises(SystemExit):
+            fall_modes.main([str(path)])
+        assert "no spec" in capsys.readouterr().err
+    results["policy"] = {}
     results["policy"]["spec"] = "scripted"
     path.write_text(json.dumps(results))
     out = tmp_path / "f.json"
