@@ -52,11 +52,11 @@ def own_spec(policy: Any, at_defaults: bool) -> None:
 class _BiasFeedback:
     """Shared part: the env id's ``feedback_obs`` and a gain; no state between steps."""
 
-    def __init__(self, name: str, gain: float) -> None:
+    def __init__(self, name: str, gain: float, other_defaults: bool = True) -> None:
         self.name = name
         self.gain = non_negative("gain", gain)
         self.env_kwargs: dict[str, Any] = {"feedback_obs": True}
-        own_spec(self, self.gain == 1.0)
+        own_spec(self, self.gain == 1.0 and other_defaults)
 
     def reset(self, seed: int | None) -> None:
         del seed
@@ -78,9 +78,8 @@ class FootholdFeedback(_BiasFeedback):
     def __init__(
         self, name: str = "foothold_feedback", gain: float = 1.0, cap: float = MAX_CORRECTION
     ) -> None:
-        super().__init__(name, gain)
         self.cap = non_negative("cap", cap)
-        own_spec(self, self.gain == 1.0 and self.cap == MAX_CORRECTION)
+        super().__init__(name, gain, self.cap == MAX_CORRECTION)
 
     def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
         step = np.clip(-self.gain * foothold_bias(obs), -self.cap, self.cap)
