@@ -34,6 +34,7 @@ from baselines.policies import (  # noqa: E402
 )
 from frog_env.terrain import Layout  # noqa: E402
 from train import offpolicy, offpolicy_config, run_folder  # noqa: E402
+from train.vec_lockstep import per_process  # noqa: E402
 
 TINY_ARGS = [
     "--env", FOOTHOLD_ID, "--timesteps", "96", "--seed", "3", "--eval-freq", "48",
@@ -60,6 +61,9 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert f"run saved to {sac}" in proc.stdout
+    # the default --lockstep 0 was resolved before the run and recorded as it ran
+    args = json.loads((sac / "config.json").read_text())["args"]
+    assert args["lockstep"] == per_process(2, 0) >= 1
     td3 = offpolicy.main("td3", [*TINY_ARGS, "--n-envs", "1", "--out", str(base / "td3")])
     return {"sac": sac, "td3": td3}
 

@@ -165,7 +165,7 @@ def test_args_defaults_per_env_and_errors(capsys) -> None:
     for env_id, table in config.ENV_DEFAULTS.items():
         args = config.parse_args(["--env", env_id])
         assert all(getattr(args, k) == v for k, v in table.items())
-        assert args.normalize is True and args.n_envs == 2
+        assert args.normalize is True and args.n_envs == 2 and args.lockstep == 0
     args = config.parse_args(["--timesteps", "77", "--no-normalize", "--net-arch", "32"])
     assert args.timesteps == 77 and args.normalize is False and args.net_arch == (32,)
     for bad in (
@@ -181,6 +181,7 @@ def test_args_defaults_per_env_and_errors(capsys) -> None:
         ["--seed", "-1"],
         ["--normalize", "--no-normalize"],
         ["--n-envs", "2.5"],
+        ["--lockstep", "-1"],
     ):
         with pytest.raises(SystemExit):
             config.parse_args(bad)
@@ -193,6 +194,7 @@ def test_args_defaults_per_env_and_errors(capsys) -> None:
     )
     assert "--net-arch must be sizes >= 1, got (64, 0)" in err and "--seed must be >= 0" in err
     assert "not allowed with argument --normalize" in err and "invalid int value: '2.5'" in err
+    assert "--lockstep must be >= 1, or 0 (one process per core), got -1" in err
 
 
 def test_suite_mixture_splits_and_seeding() -> None:

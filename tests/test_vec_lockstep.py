@@ -13,7 +13,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from baselines.suites import get_suite
 from train.envs import SuiteMixture, make_env
-from train.vec_lockstep import LockstepSubprocVecEnv
+from train.vec_lockstep import LockstepSubprocVecEnv, per_process
 
 ENV_ID = "frog_env/FrogCrossFoothold-v0"
 
@@ -75,3 +75,12 @@ def test_lockstep_vec_env_checks_its_arguments() -> None:
         LockstepSubprocVecEnv(_thunks(1), per_process=0)
     with pytest.raises(ValueError, match="env_fns is empty"):
         LockstepSubprocVecEnv([], per_process=2)
+
+
+def test_lockstep_zero_puts_one_process_on_each_core() -> None:
+    assert per_process(2, 0, cpus=2) == 1  # the default run: SubprocVecEnv's grouping
+    assert per_process(8, 0, cpus=2) == 4
+    assert per_process(9, 0, cpus=2) == 5  # ceil: never more processes than cores
+    assert per_process(3, 0, cpus=8) == 1
+    assert per_process(8, 3, cpus=2) == 3  # a number given is kept
+    assert per_process(8, 0) >= 1

@@ -21,6 +21,7 @@ from baselines.policies import AMPLITUDE_ID, CROSS_ID, FOOTHOLD_ID
 from train.flags import (
     GAMMA,
     GOAL_X,
+    LOCKSTEP,
     NET_ARCH,
     PER_ENV,
     Rule,
@@ -146,11 +147,12 @@ class Args(RunArgs):
 
 
 POSITIVE_INTS: Final = (
-    "timesteps", "n_envs", "lockstep", "n_steps", "batch_size", "n_epochs", "eval_episodes",
+    "timesteps", "n_envs", "n_steps", "batch_size", "n_epochs", "eval_episodes",
 )  # fmt: skip
 """Fields that must be >= 1 once resolved."""
 RULES: Final[tuple[Rule, ...]] = (
     *(at_least(name, 1) for name in POSITIVE_INTS),
+    LOCKSTEP,
     positive("learning_rate"),
     non_negative("target_kl", ">= 0 (0: no limit)"),
     at_least("eval_freq", 0),

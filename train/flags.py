@@ -64,11 +64,13 @@ SHARED: Final[dict[str, FlagSpec]] = {
     "goal_x": FlagSpec(
         None, "goal line (m) of generated training/validation layouts", "the suite's, 8"
     ),
-    "n_envs": FlagSpec(2, "parallel envs (SubprocVecEnv if > 1)"),
+    "n_envs": FlagSpec(2, "parallel envs (env processes of train.vec_lockstep if > 1)"),
     "lockstep": FlagSpec(
-        1,
-        "envs per env process, stepped in lockstep with their CPG and joint-target work "
-        "batched (train.vec_lockstep; n_envs / lockstep processes); 1: one env per process",
+        0,
+        "envs per env process, stepped in lockstep with their controller's array work "
+        "batched (train.vec_lockstep: ceil(n_envs / lockstep) processes); 1: one env per "
+        "process; 0: ceil(n_envs / usable CPUs), one process per core",
+        "0 (one process per core)",
     ),
     "learning_rate": FlagSpec(None, "Adam learning rate", PER_ENV),
     "gamma": FlagSpec(0.98, "discount"),
@@ -202,6 +204,7 @@ def finite(name: str) -> Rule:
 GAMMA: Final[Rule] = ("gamma", lambda v: 0 < v <= 1, "in (0, 1]")
 GOAL_X: Final[Rule] = ("goal_x", lambda v: v is None or 0 < v < math.inf, "> 0")
 NET_ARCH: Final[Rule] = ("net_arch", lambda v: min(v) >= 1, "sizes >= 1")
+LOCKSTEP: Final[Rule] = ("lockstep", lambda v: v >= 0, ">= 1, or 0 (one process per core)")
 
 
 def check_rules(parser: argparse.ArgumentParser, args: Any, rules: Sequence[Rule]) -> None:

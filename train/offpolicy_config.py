@@ -25,6 +25,7 @@ from train.config import FOOTHOLD_ENV_KWARGS, TRAIN_ENV_KWARGS
 from train.flags import (
     GAMMA,
     GOAL_X,
+    LOCKSTEP,
     NET_ARCH,
     PER_ENV,
     Rule,
@@ -264,8 +265,9 @@ def target_entropy_ok(text: str) -> bool:
 RULES: Final[tuple[Rule, ...]] = (
     *(
         at_least(name, 1)
-        for name in ("timesteps", "n_envs", "lockstep", "batch_size", "buffer_size", "train_freq")
+        for name in ("timesteps", "n_envs", "batch_size", "buffer_size", "train_freq")
     ),
+    LOCKSTEP,
     at_least("eval_episodes", 1),
     at_least("learning_starts", 0),
     ("gradient_steps", lambda v: v >= 1 or v == -1, ">= 1, or -1 (one per step collected)"),

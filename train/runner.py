@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -49,10 +49,15 @@ class Run:
 def start_run(args: Any, algo: str, argv: list[str] | None) -> Run:
     """Create the run folder (``--out``, default ``runs/<env>__<algo>__<seed>__<time>``)
     and write its ``config.json`` without ``finished``: an interrupted run is never taken as
-    done. Torch gets one thread: the envs' worker processes need the other core."""
+    done. Torch gets one thread: the envs' worker processes need the other core.
+    ``--lockstep 0`` is resolved here (:func:`train.vec_lockstep.per_process`), so the run's
+    config records the grouping it ran with."""
     import torch
 
+    from train.vec_lockstep import per_process
+
     started = time.perf_counter()
+    args = replace(args, lockstep=per_process(args.n_envs, args.lockstep))
     torch.set_num_threads(1)
     stamp = time.strftime("%Y%m%d-%H%M%S")
     out = Path(args.out or f"runs/{args.env.split('/')[-1]}__{algo}__{args.seed}__{stamp}")
@@ -66,11 +71,11 @@ def start_run(args: Any, algo: str, argv: list[str] | None) -> Run:
 
 def make_vec_envs(run: Run) -> tuple[Any, Any]:
     """(training vec env, validation vec env): ``n_envs`` training mixtures of the train
-    split (SubprocVecEnv if more than one; with ``lockstep`` > 1 that many per process in
-    lockstep, :mod:`train.vec_lockstep`) and one validation env cycling
+    split (more than one: ``lockstep`` per env process, stepped in lockstep,
+    :class:`train.vec_lockstep.LockstepSubprocVecEnv`) and one validation env cycling
     through the validation split; both in VecNormalize when ``normalize`` (the validation
     one frozen, its statistics copied from training before each evaluation)."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     args = run.args
     extra = args.extra_env_kwargs
@@ -79,12 +84,12 @@ def make_vec_envs(run: Run) -> tuple[Any, Any]:
         for r in range(args.n_envs)
     ]
     venv: Any
-    if args.lockstep > 1:
+    if args.n_envs > 1:
         from train.vec_lockstep import LockstepSubprocVecEnv
 
         venv = LockstepSubprocVecEnv(thunks, per_process=args.lockstep)
     else:
-        venv = SubprocVecEnv(thunks) if args.n_envs > 1 else DummyVecEnv(thunks)
+        venv = DummyVecEnv(thunks)
     eval_env: Any = DummyVecEnv([make_env(args.env, extra, run.eval_suites, "validation", "cycle")])
     if args.normalize:
         venv = VecNormalize(venv, gamma=args.gamma)

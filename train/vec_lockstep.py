@@ -15,7 +15,9 @@ applied at the next ``reset()``. Each env returns what it returns in ``DummyVecE
 
 from __future__ import annotations
 
+import math
 import multiprocessing as mp
+import os
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
 from typing import Any
@@ -32,7 +34,24 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 
 from frog_env.lockstep import run_together, wrapped_step_requests
 
-__all__ = ["LockstepSubprocVecEnv"]
+__all__ = ["LockstepSubprocVecEnv", "per_process"]
+
+
+def usable_cpus() -> int:
+    """CPUs this process may run on (its affinity mask where the OS has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def per_process(n_envs: int, lockstep: int, cpus: int | None = None) -> int:
+    """Envs per process of ``n_envs`` for the ``--lockstep`` flag: ``lockstep`` itself, or
+    for 0 the fewest per process that need no more processes than ``cpus`` (default: the
+    usable CPUs), so each core steps one process's envs in lockstep. The grouping never
+    changes what the envs return, only how fast."""
+    if lockstep:
+        return lockstep
+    return max(1, math.ceil(n_envs / (cpus or usable_cpus())))
 
 
 def _sb3_step(env: gym.Env, result: tuple[Any, ...]) -> tuple[Any, ...]:
