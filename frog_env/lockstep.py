@@ -33,7 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any, Protocol, TypeVar
 
 import mujoco
 import numpy as np
@@ -98,7 +98,18 @@ class Command:
     cfg: ControlConfig
 
 
-Request = CPGStep | CPGPeek | JointTargets | Command
+class BatchRequest(Protocol):
+    """A request that serves a batch of its own kind itself (a stage's per-step work, e.g.
+    :class:`frog_env.controller.stance.StanceStep`): the kinds above live in modules below
+    the controller, these in the controller's stage modules, which import this one."""
+
+    @staticmethod
+    def serve_batch(reqs: Sequence[Any]) -> list[Any]:
+        """The replies to ``reqs`` (all of this type, distinct robots), in order."""
+        ...
+
+
+Request = CPGStep | CPGPeek | JointTargets | Command | BatchRequest
 Reply = FloatArray | None
 Steps = Generator[Request, Reply, T]
 """A computation that yields :data:`Request` s and returns a ``T``."""
@@ -116,13 +127,16 @@ def serve(requests: Sequence[Request]) -> list[Reply]:
             replies[0] = peek_together((req.cpg,), req.dt)[0]
         elif isinstance(req, Command):
             replies[0] = _commands_together([req])[0]
-        else:
+        elif isinstance(req, JointTargets):
             replies[0] = _targets(req)
+        else:
+            replies[0] = req.serve_batch([req])[0]
         return replies
     steps: dict[tuple[float, int], list[CPGStep]] = {}
     peeks: dict[float, list[int]] = {}
     targets: dict[tuple[AmplitudeConfig, JointTargetConfig], list[int]] = {}
     ctrl: dict[tuple[ControlConfig, tuple[int, bytes]], list[int]] = {}
+    own: dict[type, list[int]] = {}
     for i, req in enumerate(requests):
         if isinstance(req, CPGStep):
             steps.setdefault((req.dt, req.substeps), []).append(req)
@@ -130,8 +144,10 @@ def serve(requests: Sequence[Request]) -> list[Reply]:
             peeks.setdefault(req.dt, []).append(i)
         elif isinstance(req, Command):
             ctrl.setdefault((req.cfg, req.id_model.layout), []).append(i)
-        else:
+        elif isinstance(req, JointTargets):
             targets.setdefault((req.amp_cfg, req.cfg), []).append(i)
+        else:
+            own.setdefault(type(req), []).append(i)
     for (dt, substeps), group in steps.items():
         step_together([req.cpg for req in group], dt, substeps)
     for dt, idx in peeks.items():
@@ -144,6 +160,9 @@ def serve(requests: Sequence[Request]) -> list[Reply]:
     for idx in ctrl.values():
         for i, c in zip(idx, _commands_together([requests[i] for i in idx]), strict=True):  # type: ignore[misc]
             replies[i] = c
+    for kind, idx in own.items():
+        for i, r in zip(idx, kind.serve_batch([requests[i] for i in idx]), strict=True):
+            replies[i] = r
     return replies
 
 

@@ -251,3 +251,87 @@ def test_wrapped_steps_run_the_wrappers_own_step_logic() -> None:
     plain.reset(seed=0)
     out = run_alone(wrapped_step_requests(plain, np.zeros(8, np.float32)))
     assert len(out) == 5 and out[0].shape == plain.observation_space.shape
+
+
+def _stance_request(rng: np.random.Generator) -> Any:
+    """A stance request of a robot with a random config, state and sensor snapshot: the
+    ground seeking on or off, its own leg length, ``hold_landing``, zones or none, stopping
+    or not, a trot or walk CPG (its stance time), some robots with no velocity-stance leg."""
+    from dataclasses import replace
+
+    from frog_env.controller import ControllerConfig
+    from frog_env.controller.map_view import MapView
+    from frog_env.controller.oscillator import GaitCPG
+    from frog_env.controller.sensors import Sensors
+    from frog_env.controller.stance import StanceStep, StanceSweep
+    from frog_env.perception import ForbiddenMap
+
+    base = ControllerConfig()
+    cfg = replace(
+        base,
+        amplitude=replace(
+            base.amplitude, leg_length=base.amplitude.leg_length * rng.uniform(0.8, 1.1)
+        ),
+        stance=replace(base.stance, hold_landing=bool(rng.random() < 0.7)),
+        seek=replace(base.seek, ground_seek=bool(rng.random() < 0.7)),
+    )
+    stance = StanceSweep(cfg, 0.01 * rng.choice([1.0, 0.5]))
+    legs = 4
+    stance.velocity = rng.random(legs) < (0.0 if rng.random() < 0.2 else 0.7)
+    stance._had_contact = rng.random(legs) < 0.5
+    stance._anchored = rng.random(legs) < 0.5
+    stance._pending = rng.random(legs) < 0.3
+    stance._steer_acc = rng.normal(0.0, 0.01, legs)
+    stance.angle = rng.uniform(-0.6, 0.6, legs)
+    stance.theta_minus = rng.uniform(0.0, 0.5, legs)
+    stance.extension = rng.uniform(0.0, 0.04, legs)
+    stance.x_des = float(rng.uniform(0.0, 1.0))
+    cpg = GaitCPG(cfg.trot if rng.random() < 0.5 else cfg.walk)
+    cpg.state = rng.normal(0.0, 1.0, (legs, 2))
+    trunk_x = float(rng.uniform(0.0, 1.0))
+    feet = np.column_stack(
+        [
+            trunk_x + rng.uniform(-0.5, 0.5, legs),
+            rng.normal(0, 0.2, legs),
+            rng.uniform(0.02, 0.08, legs),
+        ]
+    )
+    stance.anchor = trunk_x + np.array([0.4, 0.4, -0.4, -0.4]) + rng.uniform(-0.25, 0.1, legs)
+    sensors = Sensors(
+        data=None, time=0.0, trunk_x=trunk_x, trunk_y=0.0, trunk_vx=0.2,
+        quat=np.array([1.0, 0, 0, 0]), com_x=trunk_x, feet=feet,
+        hips_x=trunk_x + np.array([0.4, 0.4, -0.4, -0.4]) + rng.normal(0, 0.01, legs),
+        forces=rng.choice([0.0, 50.0, 300.0], legs),
+    )  # fmt: skip
+    view = None
+    if rng.random() < 0.6:
+        lo = trunk_x + rng.uniform(0.2, 0.45)  # across the front feet's commands
+        track = np.array([[lo, lo + rng.uniform(0.05, 0.3)]])
+        view = MapView(ForbiddenMap((track, track)), cfg.planner, cfg.stance.zone_clamp)
+    steer = rng.normal(0.0, 0.01, legs)
+    v_cmd = float(rng.uniform(-0.05, 0.4))
+    return StanceStep(stance, cpg, sensors, view, steer, v_cmd, bool(rng.random() < 0.3))
+
+
+def _stance_bits(stance: Any) -> bytes:
+    fields = ("velocity", "_had_contact", "_anchored", "_pending", "anchor", "_steer_acc")
+    fields += ("angle", "theta_minus", "extension")
+    out = b"".join(np.ascontiguousarray(getattr(stance, f)).tobytes() for f in fields)
+    return out + np.float64(stance.x_des).tobytes() + str(stance.clip_events).encode()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 7), st.integers(0, 2**32 - 1))
+def test_stance_requests_in_a_batch_change_each_robot_as_alone(k: int, seed: int) -> None:
+    """``StanceStep.serve_batch`` of k robots with other configs, states, maps and CPGs:
+    every robot's stance state gets the bits that serving it alone gives, over three steps."""
+    import copy
+
+    rng = np.random.default_rng(seed)
+    reqs = [_stance_request(rng) for _ in range(k)]
+    alone = copy.deepcopy(reqs)
+    for _ in range(3):
+        serve(reqs)
+        for r in alone:
+            serve([r])
+        assert [_stance_bits(r.stance) for r in reqs] == [_stance_bits(r.stance) for r in alone]

@@ -386,8 +386,7 @@ class ScriptedController:
                 float(planned.theta_minus[leg]),
             )
         self.swing.lift_off(swing_started, s.feet_x, self.stopping)
-        self.stance.seek_ground(s)
-        self.stance.sweep(
+        yield from self.stance.step_requests(
             self.cpg, s, self._view, self.heading.steer, self.trunk.v_cmd, self.stopping
         )
         phase = (self.gating, self.stopping, self.walk_period)

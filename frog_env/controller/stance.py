@@ -17,8 +17,9 @@ Its switches: :class:`StanceConfig` (``ControllerConfig.stance``) and
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Final, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +34,8 @@ from .oscillator import GaitCPG
 from .sensors import Sensors
 
 if TYPE_CHECKING:
+    from frog_env.lockstep import Steps
+
     from .config import ControllerConfig
 
 FloatArray = NDArray[np.float64]
@@ -168,6 +171,8 @@ class StanceSweep:
         self._anchored = np.zeros(C.N_LEGS, dtype=bool)
         self._pending = np.zeros(C.N_LEGS, dtype=bool)
         self._steer_acc = np.zeros(C.N_LEGS)
+        self._lim = float(np.sin(cfg.amplitude.max_amplitude))
+        """sin of the amplitude bound: the largest |offset| / leg length of the sweep."""
 
     # ---- phase events ---------------------------------------------------------------------
     def start(
@@ -241,7 +246,8 @@ class StanceSweep:
 
     def seek_ground(self, sensors: Sensors) -> None:
         """Extension: a foot that should carry load (velocity stance) but hangs in the air
-        lengthens its leg until it touches; loaded feet and swings relax back.
+        lengthens its leg until it touches; loaded feet and swings relax back
+        (:func:`seek_kernel`).
 
         Four stiff position-controlled legs are a four-legged table: a 2 deg pitch or roll
         lifts one foot by 2-3 cm and the trunk rests on the other three, or on a diagonal.
@@ -251,11 +257,14 @@ class StanceSweep:
         seek = self.cfg.seek
         if not seek.ground_seek:
             return
-        z = sensors.feet[:, 2] - C.FOOT_RADIUS
-        seeking = (self._anchored | self._pending) & ~sensors.loaded & (z > GROUND_SEEK_HEIGHT)
-        rate = np.where(seeking, seek.seek_rate, -seek.seek_relax_rate)
-        ext = self.extension + rate * self.dt
-        self.extension = np.clip(ext, 0.0, seek.max_extension)
+        self.extension = seek_kernel(
+            self.extension,
+            self._anchored | self._pending,
+            sensors.loaded,
+            sensors.feet[:, 2],
+            self.dt,
+            seek,
+        )
 
     def sweep(
         self,
@@ -267,52 +276,86 @@ class StanceSweep:
         stopping: bool,
     ) -> None:
         """The velocity stance's leg angles and theta-_i for this control step (module doc),
-        with the heading correction ``steer`` (m per stance) added to the hip travel."""
+        with the heading correction ``steer`` (m per stance) added to the hip travel
+        (:func:`sweep_kernel`, then :func:`angle_kernel`; :func:`sweep_together` for a
+        batch)."""
         if not self.velocity.any():
-            self.x_des = sensors.trunk_x
-            self._anchored[:] = False
-            self._pending[:] = False
+            self._idle(sensors)
             return
-        cfg = self.cfg
-        L = cfg.amplitude.leg_length
-        in_stance = cpg.in_stance()
-        self.velocity &= in_stance
-        self._had_contact = (self._had_contact | sensors.loaded) & in_stance
-        # Before its first contact the foot keeps its landing angle (it comes down where the
-        # swing put it); after that it sweeps even when briefly unloaded, so a foot that
-        # bounces stays where it is on the ground instead of travelling with the trunk.
-        stance = in_stance & self.velocity & self._had_contact
-        # A foot whose swing has ended but that has not touched yet (the trunk is high or
-        # pitched) holds its world x instead of its leg angle (``hold_landing``): with the
-        # angle it travels with the trunk and comes down ahead of its foothold.
-        pending = in_stance & self.velocity & ~self._had_contact
-        if not cfg.stance.hold_landing:
-            pending[:] = False
-        t_stance = np.pi / cpg.cfg.omega_stance
-        rate = 0.0 if stopping else steer / t_stance
-        lim = np.sin(cfg.amplitude.max_amplitude)
-        hips = sensors.hips_x
-        held = stance | pending
-        new = (stance & ~self._anchored) | (pending & ~self._pending)
-        self.anchor = np.where(new, sensors.feet_x, self.anchor)
-        self._anchored = stance.copy()
-        self._pending = pending
-        self._steer_acc = np.where(stance, self._steer_acc + rate * self.dt, 0.0)
-        x = sensors.trunk_x
-        lag = cfg.stance.stop_anchor_lag if stopping else cfg.stance.anchor_lag
-        self.x_des = clamp(
-            self.x_des + max(v_cmd, 0.0) * self.dt, x - lag, x + cfg.stance.anchor_lead
+        shift = self._advance_reference(sensors.trunk_x, v_cmd, stopping)
+        swept = sweep_kernel(
+            self._sweep_state(),
+            cpg.in_stance(),
+            sensors.loaded,
+            sensors.feet_x,
+            sensors.hips_x,
+            steer,
+            stopping,
+            np.pi / cpg.cfg.omega_stance,
+            shift,
+            self.cfg.stance.hold_landing,
+            self.dt,
+            self.cfg.amplitude.leg_length,
         )
-        hip_des = hips + (self.x_des - x) + self._steer_acc
-        # A pending foot bears nothing: it is placed over its anchor from the measured hip.
-        hip_at = np.where(pending, hips, hip_des)
-        offset = np.where(held, self.anchor - hip_at, L * np.sin(self.angle))
-        offset = self.keep_out_of_zones(held, offset, hips, view)
-        hit = held & (offset / L < -lim)
-        self.clip_events += int(np.count_nonzero(hit))
-        angle = libm.asin(np.clip(offset / L, -lim, lim))
-        self.angle = np.where(held, angle, self.angle)
-        self.theta_minus = np.where(held, -self.angle, self.theta_minus)
+        self._keep_out(swept, sensors.hips_x, view)
+        angle, theta_minus, hits = angle_kernel(
+            swept, self.angle, self.theta_minus, self.cfg.amplitude.leg_length, self._lim
+        )
+        self._store(swept, angle, theta_minus, int(np.count_nonzero(hits)))
+
+    def step_requests(
+        self,
+        cpg: GaitCPG,
+        sensors: Sensors,
+        view: MapView | None,
+        steer: FloatArray,
+        v_cmd: float,
+        stopping: bool,
+    ) -> Steps[None]:
+        """:meth:`seek_ground`, then :meth:`sweep`, as one lockstep request
+        (:class:`StanceStep`), so a batch of robots runs them in one set of numpy calls."""
+        yield StanceStep(self, cpg, sensors, view, steer, v_cmd, stopping)
+
+    # ---- the sweep's pieces, shared by one robot and a batch ------------------------------
+    def _idle(self, sensors: Sensors) -> None:
+        """No leg in the velocity stance: the reference rests on the trunk, no anchors."""
+        self.x_des = sensors.trunk_x
+        self._anchored[:] = False
+        self._pending[:] = False
+
+    def _advance_reference(self, x: float, v_cmd: float, stopping: bool) -> float:
+        """Move the trunk reference ``x_des`` on at the commanded speed, within
+        ``anchor_lead`` ahead of and the lag behind the measured trunk ``x`` (Python floats:
+        the same bits alone and in a batch); its offset from the trunk (m)."""
+        c = self.cfg.stance
+        lag = c.stop_anchor_lag if stopping else c.anchor_lag
+        self.x_des = clamp(self.x_des + max(v_cmd, 0.0) * self.dt, x - lag, x + c.anchor_lead)
+        return self.x_des - x
+
+    def _sweep_state(self) -> SweepState:
+        """The state :func:`sweep_kernel` reads (this robot's own arrays, not copied)."""
+        return SweepState(
+            self.velocity, self._had_contact, self._anchored, self._pending, self.anchor,
+            self._steer_acc, self.angle,
+        )  # fmt: skip
+
+    def _keep_out(self, swept: Swept, hips: FloatArray, view: MapView | None) -> None:
+        """:meth:`keep_out_of_zones` on ``swept.offset`` (in place; it reads the anchors)."""
+        if self.cfg.stance.zone_clamp > 0.0 and view is not None and swept.held.any():
+            self.anchor = swept.anchor
+            swept.offset[...] = self.keep_out_of_zones(swept.held, swept.offset, hips, view)
+
+    def _store(self, swept: Swept, angle: FloatArray, theta_minus: FloatArray, hits: int) -> None:
+        """Keep this control step's sweep (one robot's rows)."""
+        self.velocity = swept.velocity
+        self._had_contact = swept.had_contact
+        self.anchor = swept.anchor
+        self._anchored = swept.anchored
+        self._pending = swept.pending
+        self._steer_acc = swept.steer_acc
+        self.clip_events += hits
+        self.angle = angle
+        self.theta_minus = theta_minus
 
     def keep_out_of_zones(
         self, held: BoolArray, offset: FloatArray, hips: FloatArray, view: MapView | None
@@ -342,3 +385,224 @@ class StanceSweep:
         L = self.cfg.amplitude.leg_length
         nxt = np.sin(self.angle) - max(v_cmd, 0.0) * self.dt / L
         return np.where(self.velocity, libm.asin(np.clip(nxt, -1.0, 1.0)), np.nan)
+
+
+def _rows(arrays: list[FloatArray] | list[BoolArray]) -> NDArray[Any]:
+    """Per-robot arrays as the rows of one batch array (``np.array`` copies a list several
+    times faster than ``np.stack``)."""
+    return np.array(arrays)
+
+
+def _column(values: list[Any]) -> NDArray[Any]:
+    """Per-robot numbers as a ``(k, 1)`` column, broadcast over the legs."""
+    return np.array(values)[:, None]
+
+
+def seek_kernel(
+    extension: FloatArray,
+    was_held: BoolArray,
+    loaded: BoolArray,
+    feet_z: FloatArray,
+    dt: float | FloatArray,
+    seek: GroundSeekConfig | Sequence[GroundSeekConfig],
+) -> FloatArray:
+    """The ground seeking's new leg lengthening (m, ``(..., 4)``): a foot held in the
+    velocity stance (``was_held``, the last step's anchored or pending feet) that is not
+    ``loaded`` and more than ``GROUND_SEEK_HEIGHT`` above the ground lengthens its leg at
+    ``seek_rate``, the others relax at ``seek_relax_rate``, within ``[0, max_extension]``.
+    ``dt`` and ``seek``: one robot's, or ``(k, 1)`` and one config per robot of a batch."""
+    seeking = was_held & ~loaded & (feet_z - C.FOOT_RADIUS > GROUND_SEEK_HEIGHT)
+    if isinstance(seek, GroundSeekConfig):
+        up, down, top = seek.seek_rate, seek.seek_relax_rate, seek.max_extension
+    else:
+        up, down, top = (
+            _column([getattr(c, name) for c in seek])
+            for name in ("seek_rate", "seek_relax_rate", "max_extension")
+        )
+    rate = np.where(seeking, up, -down)
+    return np.clip(extension + rate * dt, 0.0, top)
+
+
+@dataclass(frozen=True, slots=True)
+class SweepState:
+    """What the sweep reads of :class:`StanceSweep` (arrays ``(..., 4)``)."""
+
+    velocity: BoolArray
+    had_contact: BoolArray
+    anchored: BoolArray
+    pending: BoolArray
+    anchor: FloatArray
+    steer_acc: FloatArray
+    angle: FloatArray
+
+
+@dataclass(frozen=True, slots=True)
+class Swept:
+    """What :func:`sweep_kernel` computes (new arrays ``(..., 4)``); ``offset`` is the
+    commanded foot x from the hip (m), which the zone clamp may still change in place."""
+
+    velocity: BoolArray
+    had_contact: BoolArray
+    anchored: BoolArray
+    pending: BoolArray
+    held: BoolArray
+    anchor: FloatArray
+    steer_acc: FloatArray
+    offset: FloatArray
+
+
+def sweep_kernel(
+    state: SweepState,
+    in_stance: BoolArray,
+    loaded: BoolArray,
+    feet_x: FloatArray,
+    hips: FloatArray,
+    steer: FloatArray,
+    stopping: bool | BoolArray,
+    t_stance: float | FloatArray,
+    shift: float | FloatArray,
+    hold_landing: bool | BoolArray,
+    dt: float | FloatArray,
+    leg_length: float | FloatArray,
+) -> Swept:
+    """The anchored velocity stance of one control step up to each held foot's commanded
+    offset from its hip (module doc). Per-robot numbers are scalars for one robot or
+    ``(k, 1)`` columns for a batch; ``shift`` is the trunk reference minus the trunk (m)."""
+    velocity = state.velocity & in_stance
+    had = (state.had_contact | loaded) & in_stance
+    # Before its first contact the foot keeps its landing angle (it comes down where the
+    # swing put it); after that it sweeps even when briefly unloaded, so a foot that
+    # bounces stays where it is on the ground instead of travelling with the trunk.
+    stance = in_stance & velocity & had
+    # A foot whose swing has ended but that has not touched yet (the trunk is high or
+    # pitched) holds its world x instead of its leg angle (``hold_landing``): with the
+    # angle it travels with the trunk and comes down ahead of its foothold.
+    pending = in_stance & velocity & ~had & hold_landing
+    rate = np.where(stopping, 0.0, steer / t_stance)
+    held = stance | pending
+    new = (stance & ~state.anchored) | (pending & ~state.pending)
+    anchor = np.where(new, feet_x, state.anchor)
+    steer_acc = np.where(stance, state.steer_acc + rate * dt, 0.0)
+    hip_des = hips + shift + steer_acc
+    # A pending foot bears nothing: it is placed over its anchor from the measured hip.
+    hip_at = np.where(pending, hips, hip_des)
+    offset = np.where(held, anchor - hip_at, leg_length * np.sin(state.angle))
+    return Swept(velocity, had, stance, pending, held, anchor, steer_acc, offset)
+
+
+def angle_kernel(
+    swept: Swept,
+    angle: FloatArray,
+    theta_minus: FloatArray,
+    leg_length: float | FloatArray,
+    lim: float | FloatArray,
+) -> tuple[FloatArray, FloatArray, BoolArray]:
+    """(leg angles, theta-_i, legs that hit the amplitude bound): each held leg's angle puts
+    its foot at ``swept.offset`` from the hip, at most ``asin(lim)`` back or forward."""
+    held, offset = swept.held, swept.offset
+    hit = held & (offset / leg_length < -lim)
+    new_angle = np.where(held, libm.asin(np.clip(offset / leg_length, -lim, lim)), angle)
+    return new_angle, np.where(held, -new_angle, theta_minus), hit
+
+
+@dataclass(frozen=True, slots=True)
+class StanceStep:
+    """One robot's stance work of a control step (:meth:`StanceSweep.step_requests`): the
+    ground seeking, then the sweep, of ``stance`` with its inputs. A lockstep request
+    (:mod:`frog_env.lockstep`), served for a batch by :meth:`serve_batch`."""
+
+    stance: StanceSweep
+    cpg: GaitCPG
+    sensors: Sensors
+    view: MapView | None
+    steer: FloatArray
+    v_cmd: float
+    stopping: bool
+
+    @staticmethod
+    def serve_batch(reqs: Sequence[StanceStep]) -> list[None]:
+        """Serve ``reqs`` (distinct robots) together; each robot's state changes exactly as
+        it would alone. One robot runs the same kernels on its own arrays."""
+        if len(reqs) == 1:
+            r = reqs[0]
+            r.stance.seek_ground(r.sensors)
+            r.stance.sweep(r.cpg, r.sensors, r.view, r.steer, r.v_cmd, r.stopping)
+        else:
+            seek_ground_together([r.stance for r in reqs], [r.sensors for r in reqs])
+            sweep_together(reqs)
+        return [None] * len(reqs)
+
+
+def seek_ground_together(sweeps: Sequence[StanceSweep], sensors: Sequence[Sensors]) -> None:
+    """:meth:`StanceSweep.seek_ground` of robots ``sweeps`` with their ``sensors``, as one
+    batch of ``(k, 4)`` rows (:func:`seek_kernel`)."""
+    pairs = [(st, sn) for st, sn in zip(sweeps, sensors, strict=True) if st.cfg.seek.ground_seek]
+    if not pairs:
+        return
+    ext = seek_kernel(
+        _rows([st.extension for st, _ in pairs]),
+        _rows([st._anchored | st._pending for st, _ in pairs]),
+        _rows([sn.loaded for _, sn in pairs]),
+        _rows([sn.feet[:, 2] for _, sn in pairs]),
+        _column([st.dt for st, _ in pairs]),
+        [st.cfg.seek for st, _ in pairs],
+    )
+    for j, (st, _) in enumerate(pairs):
+        st.extension = ext[j]
+
+
+_STATE_FIELDS: Final = (
+    "velocity", "_had_contact", "_anchored", "_pending", "anchor", "_steer_acc", "angle",
+)  # fmt: skip
+"""The :class:`StanceSweep` fields behind :class:`SweepState`, in its order."""
+
+
+def sweep_together(reqs: Sequence[StanceStep]) -> None:
+    """:meth:`StanceSweep.sweep` of every request's robot, as one batch of ``(k, 4)`` rows
+    (:func:`sweep_kernel`, :func:`angle_kernel`): per-robot numbers as ``(k, 1)`` columns,
+    the trunk reference advanced robot by robot in Python floats, and the zone clamp asking
+    each robot's own map view, so that each robot gets the bits it gets alone."""
+    live = []
+    for r in reqs:
+        if r.stance.velocity.any():
+            live.append(r)
+        else:
+            r.stance._idle(r.sensors)
+    if not live:
+        return
+    sts = [r.stance for r in live]
+    cfgs = [st.cfg for st in sts]
+    L = _column([c.amplitude.leg_length for c in cfgs])
+    shift = [
+        st._advance_reference(r.sensors.trunk_x, r.v_cmd, r.stopping)
+        for r, st in zip(live, sts, strict=True)
+    ]
+    state = SweepState(*(_rows([getattr(st, name) for st in sts]) for name in _STATE_FIELDS))
+    hips = _rows([r.sensors.hips_x for r in live])
+    swept = sweep_kernel(
+        state,
+        _rows([r.cpg.in_stance() for r in live]),
+        _rows([r.sensors.loaded for r in live]),
+        _rows([r.sensors.feet_x for r in live]),
+        hips,
+        _rows([r.steer for r in live]),
+        _column([r.stopping for r in live]),
+        _column([np.pi / r.cpg.cfg.omega_stance for r in live]),
+        _column(shift),
+        _column([c.stance.hold_landing for c in cfgs]),
+        _column([st.dt for st in sts]),
+        L,
+    )
+    rows = [Swept(*(getattr(swept, f)[j] for f in Swept.__slots__)) for j in range(len(live))]
+    for st, r, row, hip in zip(sts, live, rows, hips, strict=True):
+        st._keep_out(row, hip, r.view)
+    angle, theta_minus, hit = angle_kernel(
+        swept,
+        state.angle,
+        _rows([st.theta_minus for st in sts]),
+        L,
+        _column([st._lim for st in sts]),
+    )
+    hits = np.count_nonzero(hit, axis=1).tolist()
+    for j, (st, row) in enumerate(zip(sts, rows, strict=True)):
+        st._store(row, angle[j], theta_minus[j], hits[j])
