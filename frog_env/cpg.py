@@ -430,9 +430,9 @@ def _batch(cpgs: Sequence[CPG]) -> tuple[_Coupling, CPGConfig | _Rows]:
     shared: dict[tuple[str, CPGConfig], _Coupling] = {}
     per = [shared.setdefault(c.batch_key(), c._coupling()) for c in cpgs]
     coupling = _Coupling(
-        np.stack([c.rot_x for c in per]),
-        np.stack([c.rot_y for c in per]),
-        np.stack([c.gain for c in per]),
+        np.array([c.rot_x for c in per]),
+        np.array([c.rot_y for c in per]),
+        np.array([c.gain for c in per]),
     )
     return coupling, _Rows.of([c.cfg for c in cpgs])
 
@@ -440,7 +440,7 @@ def _batch(cpgs: Sequence[CPG]) -> tuple[_Coupling, CPGConfig | _Rows]:
 def _stacked(cpgs: Sequence[CPG]) -> FloatArray:
     if len(cpgs) == 1:
         return np.asarray(cpgs[0].state, dtype=np.float64)[None]
-    return np.stack([cpg.state for cpg in cpgs]).astype(np.float64, copy=False)
+    return np.array([cpg.state for cpg in cpgs]).astype(np.float64, copy=False)
 
 
 def step_together(cpgs: Sequence[CPG], dt: float, substeps: int = 1) -> None:
@@ -460,7 +460,7 @@ def step_together(cpgs: Sequence[CPG], dt: float, substeps: int = 1) -> None:
     if len(cpgs) == 1:
         rate = np.asarray(cpgs[0].phase_rate, dtype=np.float64)[None]
     else:
-        rate = np.stack([cpg.phase_rate for cpg in cpgs])
+        rate = np.array([cpg.phase_rate for cpg in cpgs])
     rotating = rate != 0.0
     some = bool(rotating.any())
     rotating = rotating.any(axis=1) if some else rotating[:, 0]

@@ -188,14 +188,14 @@ def _commands_together(reqs: list[Command]) -> list[FloatArray]:
         [r.id_model for r in reqs],
         [r.data for r in reqs],
         (
-            np.stack([r.q_prev for r in reqs]),
-            np.stack([r.q_des for r in reqs]),
-            np.stack([r.q_next for r in reqs]),
+            np.array([r.q_prev for r in reqs]),
+            np.array([r.q_des for r in reqs]),
+            np.array([r.q_next for r in reqs]),
         ),
         np.array([[r.dt] for r in reqs]),
-        np.stack([r.stance for r in reqs]),
-        np.stack([i.kp for i in ids]),
-        np.stack([i.kv for i in ids]),
+        np.array([r.stance for r in reqs]),
+        np.array([i.kp for i in ids]),
+        np.array([i.kv for i in ids]),
         reqs[0].cfg,
     )
     return list(ctrl)
@@ -224,7 +224,7 @@ def _targets_together(reqs: list[JointTargets]) -> list[FloatArray]:
     def per_row(values: list[FloatArray]) -> FloatArray:
         """One robot's value on each of its rows."""
         if same:
-            return np.repeat(np.stack(values), m, axis=0)
+            return np.repeat(np.array(values), m, axis=0)
         return np.concatenate(
             [np.broadcast_to(v, (k, *np.shape(v))) for v, k in zip(values, rows, strict=True)]
         )

@@ -157,7 +157,7 @@ class Actuation:
         if waiting.any():
             ahead = np.where(waiting[:, None], cpg.state, ahead)
         both = yield self.targets_request(
-            np.stack([cpg.state, ahead]), amps, t, stance_angles, extension
+            np.array([cpg.state, ahead]), amps, t, stance_angles, extension
         )
         assert both is not None
         q_des, q_next = both[0], both[1]
