@@ -324,14 +324,18 @@ def _stance_bits(stance: Any) -> bytes:
 @given(st.integers(2, 7), st.integers(0, 2**32 - 1))
 def test_stance_requests_in_a_batch_change_each_robot_as_alone(k: int, seed: int) -> None:
     """``StanceStep.serve_batch`` of k robots with other configs, states, maps and CPGs:
-    every robot's stance state gets the bits that serving it alone gives, over three steps."""
+    every robot's stance state and the angles it is answered with get the bits that serving
+    it alone gives, over three steps."""
     import copy
 
     rng = np.random.default_rng(seed)
     reqs = [_stance_request(rng) for _ in range(k)]
     alone = copy.deepcopy(reqs)
+    def bits(pair: Any) -> list[bytes | None]:
+        return [None if a is None else a.tobytes() for a in pair]
+
     for _ in range(3):
-        serve(reqs)
-        for r in alone:
-            serve([r])
+        together = serve(reqs)
+        single = [serve([r])[0] for r in alone]
         assert [_stance_bits(r.stance) for r in reqs] == [_stance_bits(r.stance) for r in alone]
+        assert [bits(p) for p in together] == [bits(p) for p in single]  # angles now, ahead

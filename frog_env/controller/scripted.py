@@ -386,7 +386,7 @@ class ScriptedController:
                 float(planned.theta_minus[leg]),
             )
         self.swing.lift_off(swing_started, s.feet_x, self.stopping)
-        yield from self.stance.step_requests(
+        angles = yield from self.stance.step_requests(
             self.cpg, s, self._view, self.heading.steer, self.trunk.v_cmd, self.stopping
         )
         phase = (self.gating, self.stopping, self.walk_period)
@@ -396,8 +396,6 @@ class ScriptedController:
                 self.halted = True
                 self.actuation.halt()
                 return self.actuation.hold(s)
-        v_cmd = self.trunk.v_cmd
-        angles = (self.stance.angles(v_cmd, ahead=False), self.stance.angles(v_cmd, ahead=True))
         return (
             yield from self.actuation.command_steps(
                 self.cpg,

@@ -311,10 +311,12 @@ class StanceSweep:
         steer: FloatArray,
         v_cmd: float,
         stopping: bool,
-    ) -> Steps[None]:
+    ) -> Steps[AnglePair]:
         """:meth:`seek_ground`, then :meth:`sweep`, as one lockstep request
-        (:class:`StanceStep`), so a batch of robots runs them in one set of numpy calls."""
-        yield StanceStep(self, cpg, sensors, view, steer, v_cmd, stopping)
+        (:class:`StanceStep`), so a batch of robots runs them in one set of numpy calls;
+        returns :meth:`angle_pair` after them."""
+        pair = yield StanceStep(self, cpg, sensors, view, steer, v_cmd, stopping)
+        return pair  # type: ignore[return-value]
 
     # ---- the sweep's pieces, shared by one robot and a batch ------------------------------
     def _idle(self, sensors: Sensors) -> None:
@@ -378,13 +380,31 @@ class StanceSweep:
     def angles(self, v_cmd: float, ahead: bool) -> FloatArray | None:
         """Velocity-stance leg angles (rad, NaN for the other legs) now, or one control step
         later at ``v_cmd`` (``ahead``, for the feed-forward); None if no leg is in it."""
+        return self.angle_pair(v_cmd)[int(ahead)]
+
+    def angle_pair(self, v_cmd: float) -> AnglePair:
+        """:meth:`angles` now and ahead (:func:`angles_kernel`)."""
         if not self.velocity.any():
-            return None
-        if not ahead:
-            return np.where(self.velocity, self.angle, np.nan)
-        L = self.cfg.amplitude.leg_length
-        nxt = np.sin(self.angle) - max(v_cmd, 0.0) * self.dt / L
-        return np.where(self.velocity, libm.asin(np.clip(nxt, -1.0, 1.0)), np.nan)
+            return (None, None)
+        return angles_kernel(self.velocity, self.angle, self._lead(v_cmd))
+
+    def _lead(self, v_cmd: float) -> float:
+        """How far (sin of the leg angle) the sweep moves a stance foot back in one control
+        step at ``v_cmd``."""
+        return max(v_cmd, 0.0) * self.dt / self.cfg.amplitude.leg_length
+
+
+AnglePair = tuple[FloatArray | None, FloatArray | None]
+"""Velocity-stance leg angles (rad) now and one control step ahead; None: no leg in it."""
+
+
+def angles_kernel(
+    velocity: BoolArray, angle: FloatArray, lead: float | FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """(now, ahead): the ``velocity`` legs' angles, and those angles once their feet have
+    moved back by ``lead`` (sin of the angle, :meth:`StanceSweep._lead`); NaN elsewhere."""
+    ahead = libm.asin(np.clip(np.sin(angle) - lead, -1.0, 1.0))
+    return np.where(velocity, angle, np.nan), np.where(velocity, ahead, np.nan)
 
 
 def _rows(arrays: list[FloatArray] | list[BoolArray]) -> NDArray[Any]:
@@ -520,17 +540,36 @@ class StanceStep:
     stopping: bool
 
     @staticmethod
-    def serve_batch(reqs: Sequence[StanceStep]) -> list[None]:
-        """Serve ``reqs`` (distinct robots) together; each robot's state changes exactly as
-        it would alone. One robot runs the same kernels on its own arrays."""
+    def serve_batch(reqs: Sequence[StanceStep]) -> list[AnglePair]:
+        """Serve ``reqs`` (distinct robots) together: each robot's state changes exactly as
+        it would alone, and each gets its :meth:`StanceSweep.angle_pair`. One robot runs the
+        same kernels on its own arrays."""
         if len(reqs) == 1:
             r = reqs[0]
             r.stance.seek_ground(r.sensors)
             r.stance.sweep(r.cpg, r.sensors, r.view, r.steer, r.v_cmd, r.stopping)
-        else:
-            seek_ground_together([r.stance for r in reqs], [r.sensors for r in reqs])
-            sweep_together(reqs)
-        return [None] * len(reqs)
+            return [r.stance.angle_pair(r.v_cmd)]
+        seek_ground_together([r.stance for r in reqs], [r.sensors for r in reqs])
+        sweep_together(reqs)
+        return angle_pairs_together(reqs)
+
+
+def angle_pairs_together(reqs: Sequence[StanceStep]) -> list[AnglePair]:
+    """:meth:`StanceSweep.angle_pair` of every request's robot (:func:`angles_kernel` over
+    the robots with a velocity-stance leg, as one batch)."""
+    out: list[AnglePair] = [(None, None)] * len(reqs)
+    live = [j for j, r in enumerate(reqs) if r.stance.velocity.any()]
+    if not live:
+        return out
+    sts = [reqs[j].stance for j in live]
+    now, ahead = angles_kernel(
+        _rows([st.velocity for st in sts]),
+        _rows([st.angle for st in sts]),
+        _column([st._lead(reqs[j].v_cmd) for j, st in zip(live, sts, strict=True)]),
+    )
+    for i, j in enumerate(live):
+        out[j] = (now[i], ahead[i])
+    return out
 
 
 def seek_ground_together(sweeps: Sequence[StanceSweep], sensors: Sequence[Sensors]) -> None:
