@@ -11,15 +11,17 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import frog_env  # noqa: F401
 from baselines.suites import get_suite
 from frog_env import constants as C
-from frog_env import robot
+from frog_env import intervals, robot
 from frog_env.amplitude import AmplitudeConfig, Amplitudes
 from frog_env.controller import HOLD_PHASE_MARGIN, ControllerConfig, HeadingConfig, StanceConfig
 from frog_env.controller.actuation import Actuation
-from frog_env.controller.map_view import MapView
+from frog_env.controller.map_view import MapView, keep_out_edges
 from frog_env.controller.oscillator import GaitCPG
 from frog_env.controller.sensors import Sensors
 from frog_env.controller.stance import StanceSweep
@@ -284,6 +286,49 @@ def test_a_stance_foot_that_has_not_touched_yet_holds_its_world_x(hold: bool) ->
     else:
         assert np.array_equal(stance.angle, angle0)
     env.close()
+
+
+_coords = st.floats(-1.0, 3.0, allow_nan=False).map(lambda v: round(v, 2))
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.tuples(_coords, _coords), max_size=4),
+    st.lists(st.tuples(_coords, _coords), max_size=4),
+    st.lists(_coords, min_size=4, max_size=4),
+    st.lists(_coords, min_size=4, max_size=4),
+)
+def test_keep_out_edges_are_the_interval_rule_leg_by_leg(
+    front: list[tuple[float, float]],
+    hind: list[tuple[float, float]],
+    anchors: list[float],
+    commands: list[float],
+) -> None:
+    """The vectorised zone clamp (all legs, NaN-padded tracks) against the rule stated leg
+    by leg with ``intervals.covering``: the interval whose open interior holds the command,
+    its edge on the anchor's side, none if the anchor lies strictly inside it. Rounded
+    coordinates put commands and anchors exactly on edges often."""
+
+    def track(pairs: list[tuple[float, float]]) -> np.ndarray:
+        arr = np.sort(np.array(pairs).reshape(-1, 2), axis=1)
+        return intervals.merge(arr[arr[:, 0] < arr[:, 1]])
+
+    tracks = (track(front), track(hind))
+    view = MapView(ForbiddenMap(tracks), ControllerConfig().planner, 0.0)
+    anchor, command = np.array(anchors), np.array(commands)
+    got = view.keep_out(anchor, command)
+    for leg in range(C.N_LEGS):
+        track = view.clamped[C.LEG_TRACK[leg]]
+        k = intervals.covering(track, command[leg])
+        want = None
+        if k >= 0:
+            lo, hi = track[k]
+            want = lo if anchor[leg] <= lo else hi if anchor[leg] >= hi else None
+        assert np.isnan(got[leg]) if want is None else got[leg] == want, (leg, got, want)
+    batch = keep_out_edges(
+        np.stack([view.clamped_legs] * 2), np.stack([anchor] * 2), np.stack([command] * 2)
+    )
+    assert np.array_equal(batch[1], got, equal_nan=True)
 
 
 def test_two_legs_crossing_lift_off_in_one_step_do_not_both_lift_off() -> None:

@@ -331,6 +331,7 @@ def test_stance_requests_in_a_batch_change_each_robot_as_alone(k: int, seed: int
     rng = np.random.default_rng(seed)
     reqs = [_stance_request(rng) for _ in range(k)]
     alone = copy.deepcopy(reqs)
+
     def bits(pair: Any) -> list[bytes | None]:
         return [None if a is None else a.tobytes() for a in pair]
 

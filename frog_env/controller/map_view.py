@@ -65,16 +65,36 @@ class MapView:
         planning interval of its track."""
         return target < foot and self.meets(leg, target, foot)
 
-    def keep_out(self, leg: int, anchor: float, command: float) -> float | None:
-        """The edge of the ``zone_clamp`` interval holding ``command`` on ``anchor``'s side,
-        or None if ``command`` is free or ``anchor`` lies inside that interval."""
-        track = self.clamped[C.LEG_TRACK[leg]]
-        k = intervals.covering(track, command)
-        if k < 0:
-            return None
-        lo, hi = (float(v) for v in track[k])
-        if anchor <= lo:
-            return lo
-        if anchor >= hi:
-            return hi
-        return None
+    @cached_property
+    def clamped_legs(self) -> FloatArray:
+        """:attr:`clamped` as each leg sees it: ``(4, K, 2)``, the intervals of the leg's
+        track padded with NaN to the longer track's K (NaN holds no point)."""
+        k = max(len(t) for t in self.clamped)
+        out = np.full((C.N_LEGS, k, 2), np.nan)
+        for leg, track in enumerate(C.LEG_TRACK):
+            t = self.clamped[track]
+            out[leg, : len(t)] = t
+        return out
+
+    def keep_out(self, anchor: FloatArray, command: FloatArray) -> FloatArray:
+        """Per leg, the edge of the ``zone_clamp`` interval holding ``command`` (m, (4,))
+        on ``anchor``'s side, NaN if ``command`` is free or ``anchor`` lies inside that
+        interval (:func:`keep_out_edges`)."""
+        return keep_out_edges(self.clamped_legs, anchor, command)
+
+
+def keep_out_edges(zones: FloatArray, anchor: FloatArray, command: FloatArray) -> FloatArray:
+    """The zone clamp's edges (m, NaN: none) of ``command`` points ``(..., 4)`` against
+    ``zones`` ``(..., 4, K, 2)`` (each leg's intervals, NaN-padded, disjoint): the interval
+    whose open interior holds the command (edges are free, as in
+    :func:`frog_env.intervals.covering`), its near edge if ``anchor`` is at or behind it,
+    its far edge if ``anchor`` is at or beyond it."""
+    if zones.shape[-2] == 0:
+        return np.full(np.shape(command), np.nan)
+    lo, hi = zones[..., 0], zones[..., 1]
+    inside = (lo < command[..., None]) & (command[..., None] < hi)
+    k = inside.argmax(axis=-1)[..., None]
+    lo_k = np.take_along_axis(lo, k, axis=-1)[..., 0]
+    hi_k = np.take_along_axis(hi, k, axis=-1)[..., 0]
+    edge = np.where(anchor <= lo_k, lo_k, np.where(anchor >= hi_k, hi_k, np.nan))
+    return np.where(inside.any(axis=-1), edge, np.nan)

@@ -29,7 +29,7 @@ from frog_env import libm
 from frog_env.checks import check_fields, check_non_negative
 from frog_env.scalar import clamp
 
-from .map_view import MapView
+from .map_view import MapView, keep_out_edges
 from .oscillator import GaitCPG
 from .sensors import Sensors
 
@@ -370,12 +370,7 @@ class StanceSweep:
         inside the zone. A foot anchored inside a zone is left alone."""
         if self.cfg.stance.zone_clamp <= 0.0 or view is None:
             return offset
-        out = offset.copy()
-        for i in np.nonzero(held)[0]:
-            edge = view.keep_out(int(i), float(self.anchor[i]), float(hips[i] + offset[i]))
-            if edge is not None:
-                out[i] = edge - hips[i]
-        return out
+        return _clamp_offsets(held, offset, hips, view.keep_out(self.anchor, hips + offset))
 
     def angles(self, v_cmd: float, ahead: bool) -> FloatArray | None:
         """Velocity-stance leg angles (rad, NaN for the other legs) now, or one control step
@@ -405,6 +400,13 @@ def angles_kernel(
     moved back by ``lead`` (sin of the angle, :meth:`StanceSweep._lead`); NaN elsewhere."""
     ahead = libm.asin(np.clip(np.sin(angle) - lead, -1.0, 1.0))
     return np.where(velocity, angle, np.nan), np.where(velocity, ahead, np.nan)
+
+
+def _clamp_offsets(
+    held: BoolArray, offset: FloatArray, hips: FloatArray, edges: FloatArray
+) -> FloatArray:
+    """``offset`` with each held leg that has a zone clamp ``edges`` (not NaN) moved to it."""
+    return np.where(held & ~np.isnan(edges), edges - hips, offset)
 
 
 def _rows(arrays: list[FloatArray] | list[BoolArray]) -> NDArray[Any]:
@@ -632,9 +634,21 @@ def sweep_together(reqs: Sequence[StanceStep]) -> None:
         _column([st.dt for st in sts]),
         L,
     )
-    rows = [Swept(*(getattr(swept, f)[j] for f in Swept.__slots__)) for j in range(len(live))]
-    for st, r, row, hip in zip(sts, live, rows, hips, strict=True):
-        st._keep_out(row, hip, r.view)
+    clamped = [
+        j
+        for j, (st, r) in enumerate(zip(sts, live, strict=True))
+        if st.cfg.stance.zone_clamp > 0.0 and r.view is not None
+    ]
+    if clamped:
+        views = [live[j].view.clamped_legs for j in clamped]  # type: ignore[union-attr]
+        zones = np.full((len(clamped), C.N_LEGS, max(v.shape[1] for v in views), 2), np.nan)
+        for i, v in enumerate(views):
+            zones[i, :, : v.shape[1]] = v
+        rows = np.array(clamped)
+        h, off = hips[rows], swept.offset[rows]
+        edges = keep_out_edges(zones, swept.anchor[rows], h + off)
+        swept.offset[rows] = _clamp_offsets(swept.held[rows], off, h, edges)
+    rows_of = [Swept(*(getattr(swept, f)[j] for f in Swept.__slots__)) for j in range(len(live))]
     angle, theta_minus, hit = angle_kernel(
         swept,
         state.angle,
@@ -643,5 +657,5 @@ def sweep_together(reqs: Sequence[StanceStep]) -> None:
         _column([st._lim for st in sts]),
     )
     hits = np.count_nonzero(hit, axis=1).tolist()
-    for j, (st, row) in enumerate(zip(sts, rows, strict=True)):
+    for j, (st, row) in enumerate(zip(sts, rows_of, strict=True)):
         st._store(row, angle[j], theta_minus[j], hits[j])
