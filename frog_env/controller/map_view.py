@@ -92,9 +92,10 @@ def keep_out_edges(zones: FloatArray, anchor: FloatArray, command: FloatArray) -
     if zones.shape[-2] == 0:
         return np.full(np.shape(command), np.nan)
     lo, hi = zones[..., 0], zones[..., 1]
-    inside = (lo < command[..., None]) & (command[..., None] < hi)
-    k = inside.argmax(axis=-1)[..., None]
-    lo_k = np.take_along_axis(lo, k, axis=-1)[..., 0]
-    hi_k = np.take_along_axis(hi, k, axis=-1)[..., 0]
+    point = command[..., None]
+    inside = (lo < point) & (point < hi)
+    # at most one interval per leg holds the point: its edges, -inf where none does
+    lo_k = np.where(inside, lo, -np.inf).max(axis=-1)
+    hi_k = np.where(inside, hi, -np.inf).max(axis=-1)
     edge = np.where(anchor <= lo_k, lo_k, np.where(anchor >= hi_k, hi_k, np.nan))
-    return np.where(inside.any(axis=-1), edge, np.nan)
+    return np.where(hi_k > -np.inf, edge, np.nan)
