@@ -23,6 +23,10 @@ Python code, in its own order.
 * :func:`wrapped_step_requests` steps the innermost env of a wrapper chain in lockstep and
   replays its result through the wrappers' own ``step``.
 
+Requests are slotted dataclasses, not frozen ones: every robot builds several per control
+step, and a frozen dataclass's ``__init__`` costs about four times as much. Nothing keeps
+or changes a request once it has been answered.
+
 The CPG, the joint targets and the inverse dynamics were about 60 % of a scripted control
 step's CPU time (docs/design.md, section 2); the batched kernels are elementwise or stacked
 products of each robot's own small matrices, so every robot gets the same bits as stepping
@@ -48,7 +52,7 @@ FloatArray = NDArray[np.float64]
 T = TypeVar("T")
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class CPGStep:
     """Integrate ``cpg`` over ``dt`` (s) in ``substeps`` RK4 steps (:meth:`CPG.step`)."""
 
@@ -57,7 +61,7 @@ class CPGStep:
     substeps: int
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class CPGPeek:
     """The state of ``cpg`` one RK4 step of ``dt`` (s) ahead (:meth:`CPG.peek`)."""
 
@@ -65,7 +69,7 @@ class CPGPeek:
     dt: float
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class JointTargets:
     """The joint targets (rad, (m, 8)) of one robot's CPG ``states`` (m, 4, 2), projected
     onto the unit circle (:func:`frog_env.cpg.normalised`), with its amplitudes (eq. 5 and
@@ -81,7 +85,7 @@ class JointTargets:
     extension: FloatArray
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class Command:
     """One robot's actuator command (ctrl, (8,)): PD plus the inverse-dynamics feed-forward
     of its joint targets one step back, now and ahead (``q_prev``, ``q_des``, ``q_next``,

@@ -445,7 +445,7 @@ def seek_kernel(
     return np.clip(extension + rate * dt, 0.0, top)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class SweepState:
     """What the sweep reads of :class:`StanceSweep` (arrays ``(..., 4)``)."""
 
@@ -458,7 +458,7 @@ class SweepState:
     angle: FloatArray
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class Swept:
     """What :func:`sweep_kernel` computes (new arrays ``(..., 4)``); ``offset`` is the
     commanded foot x from the hip (m), which the zone clamp may still change in place."""
@@ -527,7 +527,7 @@ def angle_kernel(
     return new_angle, np.where(held, -new_angle, theta_minus), hit
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class StanceStep:
     """One robot's stance work of a control step (:meth:`StanceSweep.step_requests`): the
     ground seeking, then the sweep, of ``stance`` with its inputs. A lockstep request
