@@ -9,14 +9,18 @@ action space tell the two apart (issue 25). Each class here is a
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, Final
 
 import numpy as np
 from numpy.typing import NDArray
 
 from baselines.policies import AMPLITUDE_ID, FOOTHOLD_ID
+from frog_env import constants as C
 from frog_env.amplitude import AmplitudeConfig
 from frog_env.checks import non_negative, real
+from frog_env.controller import ControllerConfig
+from frog_env.cpg import CPGConfig
 from frog_env.envs.residual_v0 import AMPLITUDE_RESIDUAL_SCALE, STEP_RESIDUAL_SCALE
 from frog_env.feedback import FEEDBACK_PARTS, FEEDBACK_SIZE
 from frog_env.observation import observation_structure
@@ -185,6 +189,47 @@ class ConstantAmplitude:
     def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
         del obs
         return self._action.copy()
+
+
+TEMPO_RANGE: Final = (0.5, 2.0)
+"""Accepted :class:`Tempo` scales (the CPG periods' factor)."""
+
+
+class Tempo:
+    """The paper's controller with both CPG periods (trot 0.8 s, walk 1.0 s; duty factors
+    kept) ``scale`` times as long: the same footholds at another speed, the probe of whether
+    a slower or faster gait alone helps on a suite (``benchmarks.tempo``). ``scale = 1`` is
+    the paper's controller. The zero residual of the foothold id."""
+
+    env_id = FOOTHOLD_ID
+    spec: str | None = "baselines.handwritten:Tempo"
+
+    def __init__(self, scale: float = 1.0, name: str | None = None) -> None:
+        self.scale = real("scale", scale)
+        lo, hi = TEMPO_RANGE
+        if not lo <= self.scale <= hi:
+            raise ValueError(f"scale must be in [{lo}, {hi}], got {scale!r}")
+        self.name = name or f"tempo_x{self.scale:g}"
+        base = ControllerConfig()
+        cfg = replace(base, trot=self._slowed(base.trot), walk=self._slowed(base.walk))
+        self.env_kwargs: dict[str, Any] = {"controller": cfg}
+        own_spec(self, self.scale == 1.0)
+
+    def _slowed(self, cpg: CPGConfig) -> CPGConfig:
+        """``cpg`` with both frequencies (eq. 4) divided by the scale: every period and
+        phase duration ``scale`` times as long (1: the same config, bit for bit)."""
+        return replace(
+            cpg,
+            omega_stance=cpg.omega_stance / self.scale,
+            omega_swing=cpg.omega_swing / self.scale,
+        )
+
+    def reset(self, seed: int | None) -> None:
+        del seed
+
+    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        del obs
+        return np.zeros(C.N_LEGS, dtype=np.float32)
 
 
 def _offset(part: str) -> int:

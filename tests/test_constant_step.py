@@ -122,3 +122,33 @@ def test_constant_amplitude_cli_names_a_bad_shape(capsys) -> None:
     with pytest.raises(SystemExit):
         constant_amplitude.main(["--suite", "weak", "--shapes", "spread", "--size", "1"])
     assert "size must be within" in capsys.readouterr().err
+
+
+def test_tempo_scales_both_gait_periods_and_keeps_the_paper_at_one() -> None:
+    from baselines.handwritten import Tempo
+    from frog_env.controller import ControllerConfig
+
+    paper = ControllerConfig()
+    assert Tempo().env_kwargs["controller"] == paper  # scale 1: the same config
+    assert Tempo().spec == "baselines.handwritten:Tempo" and Tempo(1.25).spec is None
+    cfg = Tempo(1.25).env_kwargs["controller"]
+    for slow, base in ((cfg.trot, paper.trot), (cfg.walk, paper.walk)):
+        assert slow.period == pytest.approx(1.25 * base.period)
+        assert slow.duty_factor == pytest.approx(base.duty_factor)
+    assert not Tempo(0.8).act(np.zeros(3, np.float32)).any()  # the zero residual
+
+
+@pytest.mark.parametrize("bad", [0.4, 2.5, float("nan"), True, "1"])
+def test_tempo_refuses_a_scale_outside_its_range(bad) -> None:
+    from baselines.handwritten import Tempo
+
+    with pytest.raises(ValueError, match="scale"):
+        Tempo(bad)
+
+
+def test_tempo_cli_names_a_bad_scale(capsys) -> None:
+    from benchmarks import tempo
+
+    with pytest.raises(SystemExit):
+        tempo.main(["--suite", "weak", "--scales", "3"])
+    assert "scale must be in [0.5, 2.0], got 3.0" in capsys.readouterr().err

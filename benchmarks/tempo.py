@@ -1,0 +1,46 @@
+"""Does a slower or faster gait alone help on a suite? The tempo probe.
+
+    python -m benchmarks.tempo --suite weak slippery --scales 0.8 0.9 1.25 1.5 \\
+        --split train --episodes 30 --workers 2
+
+Evaluates the scripted baseline and :class:`baselines.handwritten.Tempo` at each
+``--scales`` factor (both CPG periods that many times as long, the same footholds) on the
+same episodes, and prints per suite each factor's paired difference from the baseline
+(points, Tango's 95 % interval, :func:`benchmarks.paired.difference`). Choose on train or
+validation layouts; the default split is ``train``. ``--out DIR`` keeps each results file
+(``scripted.json``, ``tempo_x<scale>.json``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from baselines.evaluate import evaluate
+from baselines.handwritten import Tempo
+from benchmarks.constant_step import add_probe_flags, probe_args, run_kwargs, save, table
+
+
+def probe(
+    suites: list[str], scales: list[float], **run: Any
+) -> tuple[dict[str, Any], dict[float, dict[str, Any]]]:
+    """(scripted results, {scale: results}) on the same episodes; ``run``: the keyword
+    arguments of :func:`baselines.evaluate.evaluate` (episodes, seed, split, workers, ...)."""
+    base = evaluate("scripted", suites, progress=False, **run)
+    return base, {s: evaluate(Tempo(s), suites, progress=False, **run) for s in scales}
+
+
+def main(argv: list[str] | None = None) -> str:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    add_probe_flags(parser)
+    parser.add_argument("--scales", nargs="+", type=float, required=True, metavar="X")
+    args = probe_args(parser, argv, lambda a: [Tempo(s) for s in a.scales])
+    base, probes = probe(args.suite, args.scales, **run_kwargs(args))
+    save(args.out, base, probes, lambda s: f"tempo_x{s:g}.json")
+    text = table(base, probes, head="period x", label=lambda s: f"{s:g}")
+    print(text)
+    return text
+
+
+if __name__ == "__main__":
+    main()
