@@ -17,22 +17,9 @@ simplest thing it can do. Choose on train or validation layouts (the default spl
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
-from baselines.evaluate import evaluate
 from baselines.handwritten import AMPLITUDE_SHAPES, ConstantAmplitude
-from benchmarks.constant_step import add_probe_flags, probe_args, run_kwargs, save, table
-
-
-def probe(
-    suites: list[str], shapes: list[str], size: float, **run: Any
-) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
-    """(scripted results, {shape: results}) on the same episodes; ``run``: the keyword
-    arguments of :func:`baselines.evaluate.evaluate` (episodes, seed, split, workers, ...)."""
-    base = evaluate("scripted", suites, progress=False, **run)
-    return base, {
-        s: evaluate(ConstantAmplitude(s, size), suites, progress=False, **run) for s in shapes
-    }
+from benchmarks.constant_step import add_probe_flags, probe, probe_args, run_kwargs, save, table
 
 
 def main(argv: list[str] | None = None) -> str:
@@ -43,7 +30,9 @@ def main(argv: list[str] | None = None) -> str:
     )
     parser.add_argument("--size", type=float, required=True, metavar="RAD")
     args = probe_args(parser, argv, lambda a: [ConstantAmplitude(s, a.size) for s in a.shapes])
-    base, probes = probe(args.suite, args.shapes, args.size, **run_kwargs(args))
+    base, probes = probe(
+        args.suite, args.shapes, lambda s: ConstantAmplitude(s, args.size), **run_kwargs(args)
+    )
     save(args.out, base, probes, lambda s: f"{s}.json")
     text = table(base, probes, head=f"shape ({1000 * args.size:+g} mrad)", label=str)
     print(text)

@@ -14,9 +14,9 @@ split is ``train``. ``--out DIR`` keeps each results file (``scripted.json``,
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from baselines import cli
 from baselines.evaluate import evaluate
@@ -25,14 +25,17 @@ from baselines.results_io import atomic_write_json
 from baselines.suites import get_suite
 from benchmarks.paired import difference, paired
 
+K = TypeVar("K")
+
 
 def probe(
-    suites: list[str], steps: list[float], **run: Any
-) -> tuple[dict[str, Any], dict[float, dict[str, Any]]]:
-    """(scripted results, {step: results}) on the same episodes; ``run``: the keyword
-    arguments of :func:`baselines.evaluate.evaluate` (episodes, seed, split, workers, ...)."""
+    suites: list[str], keys: Sequence[K], make: Callable[[K], Any], **run: Any
+) -> tuple[dict[str, Any], dict[K, dict[str, Any]]]:
+    """(scripted results, {key: results of ``make(key)``}) on the same episodes; ``run``:
+    the keyword arguments of :func:`baselines.evaluate.evaluate` (episodes, seed, split,
+    workers, ...). Every probe script's evaluation."""
     base = evaluate("scripted", suites, progress=False, **run)
-    return base, {s: evaluate(ConstantStep(s), suites, progress=False, **run) for s in steps}
+    return base, {k: evaluate(make(k), suites, progress=False, **run) for k in keys}
 
 
 def table(
@@ -109,7 +112,7 @@ def main(argv: list[str] | None = None) -> str:
     add_probe_flags(parser)
     parser.add_argument("--steps", nargs="+", type=float, required=True, metavar="M")
     args = probe_args(parser, argv, lambda a: [ConstantStep(s) for s in a.steps])
-    base, probes = probe(args.suite, args.steps, **run_kwargs(args))
+    base, probes = probe(args.suite, args.steps, ConstantStep, **run_kwargs(args))
     save(args.out, base, probes, lambda s: f"step_{100 * s:+g}cm.json")
     text = table(base, probes)
     print(text)

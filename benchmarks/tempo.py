@@ -14,20 +14,9 @@ validation layouts; the default split is ``train``. ``--out DIR`` keeps each res
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
-from baselines.evaluate import evaluate
 from baselines.handwritten import Tempo
-from benchmarks.constant_step import add_probe_flags, probe_args, run_kwargs, save, table
-
-
-def probe(
-    suites: list[str], scales: list[float], **run: Any
-) -> tuple[dict[str, Any], dict[float, dict[str, Any]]]:
-    """(scripted results, {scale: results}) on the same episodes; ``run``: the keyword
-    arguments of :func:`baselines.evaluate.evaluate` (episodes, seed, split, workers, ...)."""
-    base = evaluate("scripted", suites, progress=False, **run)
-    return base, {s: evaluate(Tempo(s), suites, progress=False, **run) for s in scales}
+from benchmarks.constant_step import add_probe_flags, probe, probe_args, run_kwargs, save, table
 
 
 def main(argv: list[str] | None = None) -> str:
@@ -35,7 +24,7 @@ def main(argv: list[str] | None = None) -> str:
     add_probe_flags(parser)
     parser.add_argument("--scales", nargs="+", type=float, required=True, metavar="X")
     args = probe_args(parser, argv, lambda a: [Tempo(s) for s in a.scales])
-    base, probes = probe(args.suite, args.scales, **run_kwargs(args))
+    base, probes = probe(args.suite, args.scales, Tempo, **run_kwargs(args))
     save(args.out, base, probes, lambda s: f"tempo_x{s:g}.json")
     text = table(base, probes, head="period x", label=lambda s: f"{s:g}")
     print(text)

@@ -114,7 +114,7 @@ class BatchRequest(Protocol):
 
 
 Request = CPGStep | CPGPeek | JointTargets | Command | BatchRequest
-Reply = FloatArray | None
+Reply = FloatArray | tuple[Any, ...] | None
 Steps = Generator[Request, Reply, T]
 """A computation that yields :data:`Request` s and returns a ``T``."""
 

@@ -32,7 +32,7 @@ from .map_view import MapView
 from .oscillator import GaitCPG
 from .period_planner import PeriodPlanner
 from .sensors import Sensors
-from .stance import StanceSweep
+from .stance import StanceStep, StanceSweep
 from .swing import SwingRetarget
 from .trunk import TrunkCommand
 from .walk_gates import WalkGates
@@ -386,8 +386,15 @@ class ScriptedController:
                 float(planned.theta_minus[leg]),
             )
         self.swing.lift_off(swing_started, s.feet_x, self.stopping)
-        angles = yield from self.stance.step_requests(
-            self.cpg, s, self._view, self.heading.steer, self.trunk.v_cmd, self.stopping
+        # the stance legs' seeking and sweep, answered with their angles now and ahead
+        angles = yield StanceStep(
+            self.stance,
+            self.cpg,
+            s,
+            self._view,
+            self.heading.steer,
+            self.trunk.v_cmd,
+            self.stopping,
         )
         phase = (self.gating, self.stopping, self.walk_period)
         self.swing.retarget(self.cpg, s, self._view, planned, self.trunk.v, phase)

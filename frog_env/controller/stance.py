@@ -34,8 +34,6 @@ from .oscillator import GaitCPG
 from .sensors import Sensors
 
 if TYPE_CHECKING:
-    from frog_env.lockstep import Steps
-
     from .config import ControllerConfig
 
 FloatArray = NDArray[np.float64]
@@ -303,21 +301,6 @@ class StanceSweep:
         )
         self._store(swept, angle, theta_minus, int(np.count_nonzero(hits)))
 
-    def step_requests(
-        self,
-        cpg: GaitCPG,
-        sensors: Sensors,
-        view: MapView | None,
-        steer: FloatArray,
-        v_cmd: float,
-        stopping: bool,
-    ) -> Steps[AnglePair]:
-        """:meth:`seek_ground`, then :meth:`sweep`, as one lockstep request
-        (:class:`StanceStep`), so a batch of robots runs them in one set of numpy calls;
-        returns :meth:`angle_pair` after them."""
-        pair = yield StanceStep(self, cpg, sensors, view, steer, v_cmd, stopping)
-        return pair  # type: ignore[return-value]
-
     # ---- the sweep's pieces, shared by one robot and a batch ------------------------------
     def _idle(self, sensors: Sensors) -> None:
         """No leg in the velocity stance: the reference rests on the trunk, no anchors."""
@@ -529,9 +512,10 @@ def angle_kernel(
 
 @dataclass(slots=True)
 class StanceStep:
-    """One robot's stance work of a control step (:meth:`StanceSweep.step_requests`): the
-    ground seeking, then the sweep, of ``stance`` with its inputs. A lockstep request
-    (:mod:`frog_env.lockstep`), served for a batch by :meth:`serve_batch`."""
+    """One robot's stance work of a control step: the ground seeking, then the sweep, of
+    ``stance`` with its inputs; answered with :meth:`StanceSweep.angle_pair`. A lockstep
+    request (:mod:`frog_env.lockstep`) that the controller yields in its ``finish_steps``,
+    served for a batch by :meth:`serve_batch`."""
 
     stance: StanceSweep
     cpg: GaitCPG
