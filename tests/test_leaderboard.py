@@ -616,6 +616,10 @@ def test_a_run_of_other_code_is_not_reused(tiny_board: tuple[Path, Path, str]) -
     wanted = cfg["args"]
     assert cfg["source_digest"] == source_digest()
     assert runs.run_matches(run_dir, wanted, source_digest()) == (True, "matches")
+    # the env processes' grouping does not make another run (the same weights)
+    regrouped = {**wanted, "lockstep": wanted["lockstep"] + 3}
+    assert runs.run_matches(run_dir, regrouped, source_digest()) == (True, "matches")
+    assert not runs.run_matches(run_dir, {**wanted, "n_envs": 5}, source_digest())[0]
     ok, why = runs.run_matches(run_dir, wanted, "0" * 64)
     assert not ok and "source_digest" in why
 

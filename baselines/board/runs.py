@@ -29,8 +29,9 @@ from baselines.policies import RUN_CONFIG
 from baselines.provenance import source_digest
 from train.run_folder import BEST_DIR, MODEL, finished_reason
 
-IGNORED_TRAIN_ARGS: Final = ("out", "progress")
-"""Training arguments that do not make two runs different."""
+IGNORED_TRAIN_ARGS: Final = ("out", "progress", "lockstep")
+"""Training arguments that do not make two runs different (``lockstep`` only groups the
+envs into processes: the trained weights are the same bits, ``docs/training.md``)."""
 
 
 @dataclass(frozen=True)
