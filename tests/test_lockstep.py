@@ -340,3 +340,76 @@ def test_stance_requests_in_a_batch_change_each_robot_as_alone(k: int, seed: int
         single = [serve([r])[0] for r in alone]
         assert [_stance_bits(r.stance) for r in reqs] == [_stance_bits(r.stance) for r in alone]
         assert [bits(p) for p in together] == [bits(p) for p in single]  # angles now, ahead
+
+
+def _swing_request(rng: np.random.Generator) -> Any:
+    """A swing request of a robot with a random config (leg length, open loop or not),
+    state, map, CPG and phase (gating, stopping, walk period)."""
+    from dataclasses import replace
+
+    from frog_env.amplitude import Amplitudes
+    from frog_env.controller import ControllerConfig
+    from frog_env.controller.map_view import MapView
+    from frog_env.controller.oscillator import GaitCPG
+    from frog_env.controller.sensors import Sensors
+    from frog_env.controller.swing import SwingRetarget, SwingStep
+    from frog_env.perception import ForbiddenMap
+
+    base = ControllerConfig()
+    cfg = replace(
+        base,
+        amplitude=replace(
+            base.amplitude, leg_length=base.amplitude.leg_length * rng.uniform(0.8, 1.1)
+        ),
+        swing=replace(base.swing, foothold_feedback=bool(rng.random() < 0.85)),
+    )
+    legs = 4
+    swing = SwingRetarget(cfg, 0.01)
+    trunk_x = float(rng.uniform(0.0, 1.0))
+    hips = trunk_x + np.array([0.4, 0.4, -0.4, -0.4]) + rng.normal(0, 0.01, legs)
+    swing.footholds = hips + rng.uniform(-0.3, 0.4, legs)
+    swing.targets = swing.footholds + rng.normal(0, 0.02, legs)
+    swing.theta_plus = rng.uniform(0.0, 0.5, legs)
+    swing.u = np.where(rng.random(legs) < 0.2, rng.uniform(0, 0.05, legs), 0.0)
+    swing.lift_off_x = hips - rng.uniform(0.0, 0.3, legs)
+    swing._swing_time = rng.uniform(0.0, 0.3, legs)
+    cpg = GaitCPG(cfg.trot if rng.random() < 0.5 else cfg.walk)
+    cpg.state = rng.normal(0.0, 1.0, (legs, 2))
+    sensors = Sensors(
+        data=None, time=0.0, trunk_x=trunk_x, trunk_y=0.0, trunk_vx=0.2,
+        quat=np.array([1.0, 0, 0, 0]), com_x=trunk_x, feet=np.zeros((legs, 3)),
+        hips_x=hips, forces=np.zeros(legs),
+    )  # fmt: skip
+    view = None
+    if rng.random() < 0.6:
+        lo = trunk_x + rng.uniform(0.2, 0.6)
+        track = np.array([[lo, lo + rng.uniform(0.05, 0.3)]])
+        view = MapView(ForbiddenMap((track, track)), cfg.planner, cfg.stance.zone_clamp)
+    planned = Amplitudes(rng.uniform(-0.1, 0.6, legs), rng.uniform(0, 0.5, legs), np.zeros(legs))
+    phase = (bool(rng.random() < 0.4), bool(rng.random() < 0.3), bool(rng.random() < 0.5))
+    return SwingStep(swing, cpg, sensors, view, planned, float(rng.uniform(0, 0.5)), phase)
+
+
+def _swing_bits(swing: Any) -> bytes:
+    fields = ("theta_plus", "u", "targets", "footholds")
+    out = b"".join(
+        np.ascontiguousarray(getattr(swing, f), dtype=np.float64).tobytes() for f in fields
+    )
+    return out + str(swing.clip_events).encode()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 7), st.integers(0, 2**32 - 1))
+def test_swing_requests_in_a_batch_change_each_robot_as_alone(k: int, seed: int) -> None:
+    """``SwingStep.serve_batch`` of k robots with other configs, states, maps, CPGs and
+    phases: every robot's swing state gets the bits that serving it alone gives."""
+    import copy
+
+    rng = np.random.default_rng(seed)
+    reqs = [_swing_request(rng) for _ in range(k)]
+    alone = copy.deepcopy(reqs)
+    for _ in range(2):
+        serve(reqs)
+        for r in alone:
+            serve([r])
+        assert [_swing_bits(r.swing) for r in reqs] == [_swing_bits(r.swing) for r in alone]
