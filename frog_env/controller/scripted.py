@@ -33,7 +33,7 @@ from .oscillator import GaitCPG
 from .period_planner import PeriodPlanner
 from .sensors import Sensors
 from .stance import StanceStep, StanceSweep
-from .swing import SwingRetarget, SwingStep
+from .swing import SwingRetarget
 from .trunk import TrunkCommand
 from .walk_gates import WalkGates
 
@@ -397,7 +397,7 @@ class ScriptedController:
             self.stopping,
         )
         phase = (self.gating, self.stopping, self.walk_period)
-        yield SwingStep(self.swing, self.cpg, s, self._view, planned, self.trunk.v, phase)
+        self.swing.retarget(self.cpg, s, self._view, planned, self.trunk.v, phase)
         if self.stopping and self.swing.stop_swings.all() and not swing_started.any():
             if np.all(self.cpg.state[:, 1] > 0.0):
                 self.halted = True

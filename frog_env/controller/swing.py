@@ -11,7 +11,6 @@ is the period planner's (``ControllerConfig.gait_plan``).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -22,6 +21,7 @@ from frog_env import constants as C
 from frog_env import libm
 from frog_env.amplitude import Amplitudes
 from frog_env.checks import check_fields, check_non_negative
+from frog_env.scalar import clamp
 
 from .map_view import MapView
 from .oscillator import GaitCPG
@@ -32,8 +32,6 @@ if TYPE_CHECKING:
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
-Phase = tuple[bool, bool, bool]
-"""(gating, stopping, walk_period) of the control step."""
 
 
 @dataclass(frozen=True)
@@ -163,144 +161,40 @@ class SwingRetarget:
     ) -> None:
         """Eq. 7 / eq. 8 for every leg in swing, from the measured hip and trunk velocity
         ``trunk_v`` (m/s); ``phase`` = (gating, stopping, walk_period). Without
-        ``foothold_feedback`` the planned amplitudes are used open loop (the paper).
-        (:func:`retarget_kernel`; :func:`retarget_together` for a batch.)"""
-        retarget_together([SwingStep(self, cpg, sensors, view, planned, trunk_v, phase)])
-
-    def _open_loop(self, in_swing: BoolArray, planned: Amplitudes) -> None:
-        """The paper: the swing legs take the planned amplitudes and footholds."""
-        tp, u = self.theta_plus.copy(), self.u.copy()
-        tp[in_swing] = planned.theta_plus[in_swing]
-        u[in_swing] = planned.u[in_swing]
-        self.targets[in_swing] = self.footholds[in_swing]
-        self.theta_plus, self.u = tp, u
-
-    def _aim(
-        self, in_swing: BoolArray, hip_td: FloatArray, view: MapView | None, phase: Phase
-    ) -> None:
-        """Each swing leg's landing point (``targets``): its planned foothold, moved up to
-        the trunk in a gated walk (:meth:`follow_trunk`) or to the stop's foothold
-        (:meth:`stop_foothold`); ``hip_td``: where each hip will be at touchdown."""
-        gating, stopping, _ = phase
-        follow = gating and self.cfg.gait_plan.follow_trunk > 0.0
-        if not (follow or stopping):
-            self.targets = np.where(in_swing, self.footholds, self.targets)
-            return
-        for i in np.nonzero(in_swing)[0]:
-            if follow:
-                self.follow_trunk(int(i), hip_td[i], view)
-            target = (
-                self.footholds[i] if not stopping else self.stop_foothold(int(i), hip_td[i], view)
-            )
-            self.targets[i] = target
-
-    def _correction_bound(self, phase: Phase) -> float:
-        """The largest landing change (m) of the retargeting in this period's gait."""
-        swing = self.cfg.swing
-        return swing.max_foothold_correction_walk if phase[2] else swing.max_foothold_correction
-
-
-def retarget_kernel(
-    in_swing: BoolArray,
-    targets: FloatArray,
-    hip_td: FloatArray,
-    planned_theta_plus: FloatArray,
-    planned_u: FloatArray,
-    theta_plus: FloatArray,
-    u: FloatArray,
-    leg_length: float | FloatArray,
-    lim: float | FloatArray,
-    lim_c: float | FloatArray,
-) -> tuple[FloatArray, FloatArray, BoolArray]:
-    """(theta+, u, legs that hit the amplitude bound) of the swing legs (eq. 7 / eq. 8,
-    ``(..., 4)`` rows; the others keep ``theta_plus`` and ``u``): the landing point
-    ``targets`` relative to the hip at touchdown ``hip_td``, changed by at most ``lim_c``
-    (m) from where the planned amplitudes (``planned_*``) put it, with ``|sin theta+|`` at
-    most ``lim``; a landing behind the hip is a short step u (eq. 8). Per-robot numbers are
-    scalars for one robot or ``(k, 1)`` columns for a batch."""
-    nominal = leg_length * np.sin(planned_theta_plus) - planned_u
-    offset = nominal + np.clip(targets - hip_td - nominal, -lim_c, lim_c)
-    ratio = offset / leg_length
-    hit = in_swing & (np.abs(ratio) > lim)
-    ratio = np.clip(ratio, -lim, lim)
-    ahead = ratio >= 0
-    tp = np.where(in_swing, np.where(ahead, libm.asin(ratio), 0.0), theta_plus)
-    short = np.where(in_swing, np.where(ahead, 0.0, -ratio * leg_length), u)
-    return tp, short, hit
-
-
-@dataclass(slots=True)
-class SwingStep:
-    """One robot's swing retargeting of a control step (:meth:`SwingRetarget.retarget`'s
-    arguments): a lockstep request (:mod:`frog_env.lockstep`) that the controller yields in
-    its ``finish_steps``, served for a batch by :meth:`serve_batch`."""
-
-    swing: SwingRetarget
-    cpg: GaitCPG
-    sensors: Sensors
-    view: MapView | None
-    planned: Amplitudes
-    trunk_v: float
-    phase: Phase
-
-    @staticmethod
-    def serve_batch(reqs: Sequence[SwingStep]) -> list[None]:
-        """Serve ``reqs`` (distinct robots) together; each robot's state changes exactly as
-        it would alone."""
-        retarget_together(reqs)
-        return [None] * len(reqs)
-
-
-def _rows(arrays: list[FloatArray]) -> FloatArray:
-    """Per-robot arrays as the rows of one batch array (one robot: a view of its own)."""
-    return arrays[0][None] if len(arrays) == 1 else np.array(arrays)
-
-
-def _column(values: list[float]) -> FloatArray | float:
-    """Per-robot numbers as a ``(k, 1)`` column (one robot: the number)."""
-    return values[0] if len(values) == 1 else np.array(values)[:, None]
-
-
-def retarget_together(reqs: Sequence[SwingStep]) -> None:
-    """:meth:`SwingRetarget.retarget` of every request's robot: the landing points robot by
-    robot (their map queries), the amplitudes of all robots with their swing legs in one
-    :func:`retarget_kernel` call (one robot: on its own arrays). Each robot gets the bits
-    it gets alone."""
-    live, swinging = [], []
-    for r in reqs:
-        in_swing = r.cpg.in_swing()
+        ``foothold_feedback`` the planned amplitudes are used open loop (the paper)."""
+        in_swing = cpg.in_swing()
         if not in_swing.any():
-            continue
-        if not r.swing.cfg.swing.foothold_feedback:
-            r.swing._open_loop(in_swing, r.planned)
-            continue
-        live.append(r)
-        swinging.append(in_swing)
-    if not live:
-        return
-    sws = [r.swing for r in live]
-    in_swing = _rows(swinging)
-    t_swing = _column([np.pi / r.cpg.cfg.omega_swing for r in live])
-    remaining = np.clip(t_swing - _rows([sw._swing_time for sw in sws]), 0.0, None)
-    hip_td = (
-        _rows([r.sensors.hips_x for r in live]) + _column([r.trunk_v for r in live]) * remaining
-    )
-    for j, (r, sw) in enumerate(zip(live, sws, strict=True)):
-        sw._aim(in_swing[j], hip_td[j], r.view, r.phase)
-    cfgs = [sw.cfg for sw in sws]
-    tp, u, hit = retarget_kernel(
-        in_swing,
-        _rows([sw.targets for sw in sws]),
-        hip_td,
-        _rows([r.planned.theta_plus for r in live]),
-        _rows([r.planned.u for r in live]),
-        _rows([sw.theta_plus for sw in sws]),
-        _rows([sw.u for sw in sws]),
-        _column([c.amplitude.leg_length for c in cfgs]),
-        _column([np.sin(c.amplitude.max_amplitude) for c in cfgs]),
-        _column([sw._correction_bound(r.phase) for r, sw in zip(live, sws, strict=True)]),
-    )
-    hits = np.count_nonzero(hit, axis=-1).tolist()
-    for j, sw in enumerate(sws):
-        sw.theta_plus, sw.u = tp[j], u[j]
-        sw.clip_events += hits[j]
+            return
+        gating, stopping, walk_period = phase
+        cfg = self.cfg
+        tp, u = self.theta_plus.copy(), self.u.copy()
+        if not cfg.swing.foothold_feedback:
+            tp[in_swing] = planned.theta_plus[in_swing]
+            u[in_swing] = planned.u[in_swing]
+            self.targets[in_swing] = self.footholds[in_swing]
+            self.theta_plus, self.u = tp, u
+            return
+        L = cfg.amplitude.leg_length
+        lim = np.sin(cfg.amplitude.max_amplitude)
+        swing = cfg.swing
+        lim_c = swing.max_foothold_correction_walk if walk_period else swing.max_foothold_correction
+        hips = sensors.hips_x
+        t_swing = np.pi / cpg.cfg.omega_swing
+        remaining = np.clip(t_swing - self._swing_time, 0.0, None)
+        for i in np.nonzero(in_swing)[0]:
+            hip_td = hips[i] + trunk_v * remaining[i]
+            if gating and cfg.gait_plan.follow_trunk > 0.0:
+                self.follow_trunk(int(i), hip_td, view)
+            target = self.footholds[i] if not stopping else self.stop_foothold(int(i), hip_td, view)
+            self.targets[i] = target
+            nominal = L * np.sin(planned.theta_plus[i]) - planned.u[i]
+            offset = nominal + clamp(target - hip_td - nominal, -lim_c, lim_c)
+            ratio = offset / L
+            if abs(ratio) > lim:
+                self.clip_events += 1
+            ratio = clamp(ratio, -lim, lim)
+            if ratio >= 0:
+                tp[i], u[i] = libm.asin(ratio), 0.0
+            else:
+                tp[i], u[i] = 0.0, -ratio * L
+        self.theta_plus, self.u = tp, u
