@@ -23,9 +23,13 @@ FOOT_DOWN_HEIGHT = 0.015
 """A foot whose centre is within this (m) of its resting height counts as down."""
 
 
-@dataclass(frozen=True)
+@dataclass(eq=False)
 class Sensors:
-    """One control step's measurements (world frame, m, N; legs in ``C.LEGS`` order)."""
+    """One control step's measurements (world frame, m, N; legs in ``C.LEGS`` order).
+
+    A snapshot: its arrays are read-only and nothing rebinds its fields. Not a frozen
+    dataclass only because one is built per robot and control step, and a frozen
+    dataclass's ``__init__`` costs several times as much."""
 
     data: mujoco.MjData
     """The ``MjData`` read (for the inverse dynamics only)."""
