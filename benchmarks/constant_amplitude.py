@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 
 from baselines.handwritten import AMPLITUDE_SHAPES, ConstantAmplitude
-from benchmarks.constant_step import add_probe_flags, probe, probe_args, run_kwargs, save, table
+from benchmarks.constant_step import add_probe_flags, probe_main
 
 
 def main(argv: list[str] | None = None) -> str:
@@ -29,14 +29,11 @@ def main(argv: list[str] | None = None) -> str:
         "--shapes", nargs="+", required=True, metavar="SHAPE", help=", ".join(AMPLITUDE_SHAPES)
     )
     parser.add_argument("--size", type=float, required=True, metavar="RAD")
-    args = probe_args(parser, argv, lambda a: [ConstantAmplitude(s, a.size) for s in a.shapes])
-    base, probes = probe(
-        args.suite, args.shapes, lambda s: ConstantAmplitude(s, args.size), **run_kwargs(args)
-    )
-    save(args.out, base, probes, lambda s: f"{s}.json")
-    text = table(base, probes, head=f"shape ({1000 * args.size:+g} mrad)", label=str)
-    print(text)
-    return text
+    return probe_main(
+        parser, argv, lambda a: a.shapes, lambda a, shape: ConstantAmplitude(shape, a.size),
+        lambda shape: f"{shape}.json", head=lambda a: f"shape ({1000 * a.size:+g} mrad)",
+        label=str,
+    )  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -107,16 +107,35 @@ def save(
         atomic_write_json(folder / file_of(key), results)
 
 
+def probe_main(
+    parser: argparse.ArgumentParser,
+    argv: list[str] | None,
+    keys: Callable[[Any], list[Any]],
+    make: Callable[[Any, Any], Any],
+    file_of: Callable[[Any], str],
+    head: Callable[[Any], str] = lambda args: "step (cm)",
+    label: Callable[[Any], str] | None = None,
+) -> str:
+    """A probe script's run: parse ``argv`` (``parser`` has :func:`add_probe_flags` and the
+    probe's own flags), evaluate the baseline and ``make(args, key)`` for each of
+    ``keys(args)``, keep the results files (``--out``, ``file_of(key)``) and print the
+    table (``head(args)``, ``label``); returns the table."""
+    args = probe_args(parser, argv, lambda a: [make(a, k) for k in keys(a)])
+    base, probes = probe(args.suite, keys(args), lambda k: make(args, k), **run_kwargs(args))
+    save(args.out, base, probes, file_of)
+    text = table(base, probes, head=head(args), label=label)
+    print(text)
+    return text
+
+
 def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     add_probe_flags(parser)
     parser.add_argument("--steps", nargs="+", type=float, required=True, metavar="M")
-    args = probe_args(parser, argv, lambda a: [ConstantStep(s) for s in a.steps])
-    base, probes = probe(args.suite, args.steps, ConstantStep, **run_kwargs(args))
-    save(args.out, base, probes, lambda s: f"step_{100 * s:+g}cm.json")
-    text = table(base, probes)
-    print(text)
-    return text
+    return probe_main(
+        parser, argv, lambda a: a.steps, lambda a, s: ConstantStep(s),
+        lambda s: f"step_{100 * s:+g}cm.json",
+    )  # fmt: skip
 
 
 if __name__ == "__main__":

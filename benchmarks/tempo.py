@@ -16,19 +16,17 @@ from __future__ import annotations
 import argparse
 
 from baselines.handwritten import Tempo
-from benchmarks.constant_step import add_probe_flags, probe, probe_args, run_kwargs, save, table
+from benchmarks.constant_step import add_probe_flags, probe_main
 
 
 def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     add_probe_flags(parser)
     parser.add_argument("--scales", nargs="+", type=float, required=True, metavar="X")
-    args = probe_args(parser, argv, lambda a: [Tempo(s) for s in a.scales])
-    base, probes = probe(args.suite, args.scales, Tempo, **run_kwargs(args))
-    save(args.out, base, probes, lambda s: f"tempo_x{s:g}.json")
-    text = table(base, probes, head="period x", label=lambda s: f"{s:g}")
-    print(text)
-    return text
+    return probe_main(
+        parser, argv, lambda a: a.scales, lambda a, x: Tempo(x), lambda x: f"tempo_x{x:g}.json",
+        head=lambda a: "period x", label=lambda x: f"{x:g}",
+    )  # fmt: skip
 
 
 if __name__ == "__main__":
