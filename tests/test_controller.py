@@ -572,7 +572,7 @@ def test_a_leg_reaching_a_gated_lift_off_gets_no_swing_feed_forward(stopping: bo
     assert ahead[RH, 1] < 0.0 and np.all(np.delete(ahead[:, 1], RH) > 0.0)
     sensors = Sensors.read(data, u.sim.ids)
     v = ctl.trunk.v_cmd
-    angles = (ctl.stance.angles(v, ahead=False), ctl.stance.angles(v, ahead=True))
+    angles = ctl.stance.angle_pair(v)
 
     def command(held: bool, quiet: bool) -> np.ndarray:
         deferred = np.zeros(C.N_LEGS, dtype=bool)

@@ -326,7 +326,7 @@ class StanceSweep:
 
     def _keep_out(self, swept: Swept, hips: FloatArray, view: MapView | None) -> None:
         """:meth:`keep_out_of_zones` on ``swept.offset`` (in place; it reads the anchors)."""
-        if self.cfg.stance.zone_clamp > 0.0 and view is not None and swept.held.any():
+        if swept.held.any():
             self.anchor = swept.anchor
             swept.offset[...] = self.keep_out_of_zones(swept.held, swept.offset, hips, view)
 
@@ -351,17 +351,18 @@ class StanceSweep:
         changes its force), but a foot that loses load goes where it is commanded, up to
         ``anchor_lag`` ahead of its anchor, and a foot planned at an edge touched down again
         inside the zone. A foot anchored inside a zone is left alone."""
-        if self.cfg.stance.zone_clamp <= 0.0 or view is None:
+        if not self.clamps(view):
             return offset
         return _clamp_offsets(held, offset, hips, view.keep_out(self.anchor, hips + offset))
 
-    def angles(self, v_cmd: float, ahead: bool) -> FloatArray | None:
-        """Velocity-stance leg angles (rad, NaN for the other legs) now, or one control step
-        later at ``v_cmd`` (``ahead``, for the feed-forward); None if no leg is in it."""
-        return self.angle_pair(v_cmd)[int(ahead)]
+    def clamps(self, view: MapView | None) -> bool:
+        """Whether the zone clamp acts (``zone_clamp`` on, and a map to clamp against)."""
+        return self.cfg.stance.zone_clamp > 0.0 and view is not None
 
     def angle_pair(self, v_cmd: float) -> AnglePair:
-        """:meth:`angles` now and ahead (:func:`angles_kernel`)."""
+        """Velocity-stance leg angles (rad, NaN for the other legs) now and one control step
+        later at ``v_cmd`` (for the feed-forward); None if no leg is in it
+        (:func:`angles_kernel`)."""
         if not self.velocity.any():
             return (None, None)
         return angles_kernel(self.velocity, self.angle, self._lead(v_cmd))
@@ -618,11 +619,7 @@ def sweep_together(reqs: Sequence[StanceStep]) -> None:
         _column([st.dt for st in sts]),
         L,
     )
-    clamped = [
-        j
-        for j, (st, r) in enumerate(zip(sts, live, strict=True))
-        if st.cfg.stance.zone_clamp > 0.0 and r.view is not None
-    ]
+    clamped = [j for j, (st, r) in enumerate(zip(sts, live, strict=True)) if st.clamps(r.view)]
     if clamped:
         views = [live[j].view.clamped_legs for j in clamped]  # type: ignore[union-attr]
         zones = np.full((len(clamped), C.N_LEGS, max(v.shape[1] for v in views), 2), np.nan)
