@@ -113,7 +113,7 @@ def probe_main(
     keys: Callable[[Any], list[Any]],
     make: Callable[[Any, Any], Any],
     file_of: Callable[[Any], str],
-    head: Callable[[Any], str] = lambda args: "step (cm)",
+    head: Callable[[Any], str],
     label: Callable[[Any], str] | None = None,
 ) -> str:
     """A probe script's run: parse ``argv`` (``parser`` has :func:`add_probe_flags` and the
@@ -134,7 +134,7 @@ def main(argv: list[str] | None = None) -> str:
     parser.add_argument("--steps", nargs="+", type=float, required=True, metavar="M")
     return probe_main(
         parser, argv, lambda a: a.steps, lambda a, s: ConstantStep(s),
-        lambda s: f"step_{100 * s:+g}cm.json",
+        lambda s: f"step_{100 * s:+g}cm.json", head=lambda a: "step (cm)",
     )  # fmt: skip
 
 
